@@ -1,0 +1,155 @@
+"""The LC-SAC agent: encoder, contrastive loss, SAC and both buffers, with the two update rules.
+
+`update_rl` is Phase 2 of the paper (SAC on D_rl with stored contexts) and `update_encoder` is Phase 3
+(paper eq. 5 on windows from D_c). With `algo=sac` no encoder, InfoNCE or D_c is built at all.
+"""
+
+from __future__ import annotations
+
+import gymnasium as gym
+import numpy as np
+import torch
+from torch import Tensor
+
+from lcsac.buffers import ContextBuffer, RLBuffer, WindowBatch
+from lcsac.config import Config
+from lcsac.context import ContextHistory
+from lcsac.contrastive import InfoNCE
+from lcsac.encoder import ContextEncoder
+from lcsac.sac import SAC, Batch
+
+
+class Agent:
+    """Networks, optimisers and replay buffers of one run, built from a `Config` and the env's spaces."""
+
+    def __init__(self, config: Config, observation_space: gym.spaces.Box, action_space: gym.spaces.Box
+                 ) -> None:
+        self.config = cfg = config
+        self.device = torch.device(cfg.device)
+        self.obs_dim = int(np.prod(observation_space.shape))
+        self.act_dim = int(np.prod(action_space.shape))
+        self.context_dim = cfg.context_dim if cfg.uses_context else 0
+        self.rng = np.random.default_rng(cfg.seed)  # mini-batch sampling
+
+        self.sac = SAC(self.obs_dim, self.act_dim, self.context_dim, action_space.low, action_space.high,
+                       hidden_sizes=cfg.hidden_sizes, lr=cfg.lr, gamma=cfg.gamma, tau=cfg.tau,
+                       alpha=cfg.alpha, autotune_alpha=cfg.autotune_alpha).to(self.device)
+        self.rl_buffer = RLBuffer(cfg.buffer_size, self.obs_dim, self.act_dim, self.context_dim)
+
+        self.encoder: ContextEncoder | None = None
+        self.infonce: InfoNCE | None = None
+        self.context_buffer: ContextBuffer | None = None
+        if cfg.uses_context:
+            transition_dim = self.obs_dim + self.act_dim + 1
+            self.encoder = ContextEncoder(transition_dim, cfg.context_dim, cfg.encoder_hidden,
+                                          probabilistic=cfg.context_type == "probabilistic").to(self.device)
+            positive_dim = self.obs_dim + self.act_dim + 1 if cfg.positive == "sar" else self.obs_dim
+            self.infonce = InfoNCE(positive_dim, cfg.context_dim, cfg.horizon).to(self.device)
+            self.encoder_parameters = [*self.encoder.parameters(), *self.infonce.parameters()]
+            self.encoder_optimizer = torch.optim.Adam(self.encoder_parameters, lr=cfg.lr, fused=True)
+            self.context_buffer = ContextBuffer(cfg.buffer_size, self.obs_dim, self.act_dim)
+
+    # ------------------------------------------------------------------ acting
+    def history(self, training: bool) -> ContextHistory | None:
+        """A fresh acting-time context tracker (sampled c while training, c = mu in evaluation)."""
+        if self.encoder is None:
+            return None
+        sample = training and self.config.context_type == "probabilistic"
+        return ContextHistory(self.encoder, self.config.window, self.config.context_mode, sample, self.device)
+
+    @torch.inference_mode()
+    def act(self, obs: np.ndarray, context: np.ndarray, deterministic: bool = False) -> np.ndarray:
+        o = torch.as_tensor(obs, dtype=torch.float32, device=self.device).reshape(1, -1)
+        c = torch.as_tensor(context, dtype=torch.float32, device=self.device).reshape(1, -1)
+        a = self.sac.actor.deterministic(o, c) if deterministic else self.sac.actor.sample(o, c)[0]
+        return a[0].cpu().numpy()
+
+    def store(self, obs, act, rew: float, next_obs, terminated: bool, truncated: bool,
+              context: np.ndarray, next_context: np.ndarray) -> None:
+        """Add one env step to D_c (transition) and D_rl (with the contexts used at collection time)."""
+        if self.context_buffer is not None:
+            self.context_buffer.add(obs, act, rew, next_obs, terminated, truncated)
+        self.rl_buffer.add(context, obs, act, rew, next_context, next_obs, terminated)
+
+    # ------------------------------------------------------------------ learning
+    def _tensor(self, x: np.ndarray) -> Tensor:
+        return torch.as_tensor(x, device=self.device)
+
+    def update_rl(self) -> dict[str, Tensor]:
+        """Phase 2: one SAC update on a uniform D_rl mini-batch."""
+        b = self.rl_buffer.sample(self.config.batch_size, self.rng)
+        return self.sac.update(Batch(*(self._tensor(x) for x in (b.context, b.obs, b.act, b.rew,
+                                                                  b.next_context, b.next_obs, b.terminated))))
+
+    def update_encoder(self, windows: WindowBatch | None = None) -> dict[str, Tensor]:
+        """Phase 3: one step on J_q(ω) = L_CP + β1·L_critic + β2·KL(q(c|e) ‖ N(0, I)) (eq. 5)."""
+        cfg, encoder = self.config, self.encoder
+        assert encoder is not None and self.infonce is not None and self.context_buffer is not None
+        if windows is None:
+            windows = self.context_buffer.sample_windows(cfg.context_batch_size, self.rng, cfg.window,
+                                                         cfg.horizon, cfg.context_mode)
+        seq, valid = self._tensor(windows.seq), self._tensor(windows.valid)
+        anchor = self._tensor(windows.anchor)
+        n, length = seq.shape[0], cfg.window
+        rows = torch.arange(n, device=self.device)
+
+        # Contexts at the anchors: the last step of each window, or every step.
+        needs_next = cfg.beta_critic > 0 and cfg.context_mode == "episode"
+        h, _ = encoder.recurrent(seq[:, : length + 1 if needs_next else length])
+        if cfg.anchors == "last":
+            position = anchor[:, None]
+        else:
+            position = torch.arange(length, device=self.device).expand(n, length)
+        dist = encoder.heads(h[rows[:, None], position])  # [N, J, d]
+        context = dist.sample()
+
+        # Positives: the transition k = 1..horizon steps after each anchor; negatives: the other windows'.
+        ahead = position[:, :, None] + torch.arange(1, cfg.horizon + 1, device=self.device)
+        positives = seq[rows[:, None, None], ahead]  # [N, J, K, |e|]
+        if cfg.positive == "s":
+            positives = positives[..., : self.obs_dim]
+        loss_infonce, accuracy = self.infonce(context, positives, valid[rows[:, None, None], ahead])
+        loss = loss_infonce
+        stats = {"loss_infonce": loss_infonce.detach(), "infonce_acc": accuracy.detach()}
+
+        if cfg.beta_critic > 0:  # L_critic with encoder contexts, so its gradient reaches ω
+            c_t = context[:, -1] if cfg.anchors == "last" else context[rows, anchor]
+            with torch.no_grad():
+                if cfg.context_mode == "window":
+                    c_next = encoder(seq[:, 1 : length + 1])[0][:, -1].mu
+                else:
+                    c_next = encoder.heads(h[rows, anchor + 1]).mu
+            b = [self._tensor(x) for x in (windows.obs, windows.act, windows.rew, windows.next_obs,
+                                           windows.terminated.astype(np.float32))]
+            loss_critic = self.sac.critic_loss(b[0], c_t, b[1], b[2], b[3], c_next, b[4])
+            loss = loss + cfg.beta_critic * loss_critic
+            stats["loss_critic_encoder"] = loss_critic.detach()
+        if cfg.beta_kl > 0:
+            loss_kl = dist.kl_to_standard_normal().mean()
+            loss = loss + cfg.beta_kl * loss_kl
+            stats["loss_kl"] = loss_kl.detach()
+
+        self.encoder_optimizer.zero_grad(set_to_none=True)
+        loss.backward(inputs=self.encoder_parameters)  # only ω and W: the critics are not trained here
+        self.encoder_optimizer.step()
+        return stats
+
+    # ------------------------------------------------------------------ checkpoints
+    def modules(self) -> dict[str, torch.nn.Module | torch.optim.Optimizer]:
+        parts: dict = {"sac": self.sac, "q_optimizer": self.sac.q_optimizer,
+                       "pi_optimizer": self.sac.pi_optimizer}
+        if self.sac.alpha_optimizer is not None:
+            parts["alpha_optimizer"] = self.sac.alpha_optimizer
+        if self.encoder is not None:
+            parts.update(encoder=self.encoder, infonce=self.infonce, encoder_optimizer=self.encoder_optimizer)
+        return parts
+
+    def state_dict(self) -> dict:
+        return {name: part.state_dict() for name, part in self.modules().items()}
+
+    def load_state_dict(self, state: dict) -> None:
+        parts = self.modules()
+        if set(state) != set(parts):
+            raise ValueError(f"checkpoint holds {sorted(state)}, this config builds {sorted(parts)}")
+        for name, part in parts.items():
+            part.load_state_dict(state[name])

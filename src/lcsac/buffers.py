@@ -1,0 +1,180 @@
+"""The two replay buffers of Algorithm 1, preallocated float32 NumPy rings (FIFO).
+
+`ContextBuffer` (D_c) keeps transitions e_t = (s_t, a_t, r_t) with s_{t+1} and episode bookkeeping, and
+cuts windows of `l` transitions that never cross an episode boundary (zero padding before the start).
+`RLBuffer` (D_rl) keeps (c, s, a, r, c', s', terminated) with the contexts stored at collection time.
+Both are filled in the same order with the same capacity, so ring slot i holds the same env step in both.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+
+class _Ring:
+    """Capacity, write position and the global step id of every slot, shared by both buffers."""
+
+    def __init__(self, capacity: int) -> None:
+        self.capacity = capacity
+        self.total = 0  # transitions ever added; slot of global step g is g % capacity
+
+    def __len__(self) -> int:
+        return min(self.total, self.capacity)
+
+    def _advance(self) -> int:
+        slot = self.total % self.capacity
+        self.total += 1
+        return slot
+
+    def global_step(self, slots: np.ndarray) -> np.ndarray:
+        """Global step id held by each ring slot (the newest step written there)."""
+        newest = self.total - 1
+        return newest - ((newest - slots) % self.capacity)
+
+    def sample_slots(self, n: int, rng: np.random.Generator) -> np.ndarray:
+        if len(self) == 0:
+            raise ValueError("cannot sample from an empty buffer")
+        return rng.integers(0, len(self), size=n)
+
+
+@dataclass
+class WindowBatch:
+    """Segments of consecutive transitions for the encoder update (see `ContextBuffer.windows`).
+
+    seq    [N, L, |e|]  transitions, zeros where `valid` is False;  L = l + horizon
+    valid  [N, L]       a real transition of the sampled transition's episode
+    anchor [N]          position whose encoder output is the context c_t of the sampled transition t;
+                        the output at position p predicts seq[:, p + k] for k = 1..horizon
+    obs, act, rew, next_obs, terminated: the sampled transition t itself (for the critic term)
+    """
+
+    seq: np.ndarray
+    valid: np.ndarray
+    anchor: np.ndarray
+    obs: np.ndarray
+    act: np.ndarray
+    rew: np.ndarray
+    next_obs: np.ndarray
+    terminated: np.ndarray
+
+
+class ContextBuffer(_Ring):
+    """D_c: transitions with episode boundaries, sampled as windows for the context encoder."""
+
+    def __init__(self, capacity: int, obs_dim: int, act_dim: int) -> None:
+        super().__init__(capacity)
+        self.obs_dim, self.act_dim = obs_dim, act_dim
+        self.transition = np.zeros((capacity, obs_dim + act_dim + 1), dtype=np.float32)  # (s, a, r)
+        self.next_obs = np.zeros((capacity, obs_dim), dtype=np.float32)
+        self.terminated = np.zeros(capacity, dtype=bool)
+        self.truncated = np.zeros(capacity, dtype=bool)
+        self.offset = np.zeros(capacity, dtype=np.int64)  # t: index of the step within its episode
+        self._next_offset = 0
+
+    def add(self, obs, act, rew: float, next_obs, terminated: bool, truncated: bool) -> None:
+        slot = self._advance()
+        self.transition[slot, : self.obs_dim] = obs
+        self.transition[slot, self.obs_dim : -1] = act
+        self.transition[slot, -1] = rew
+        self.next_obs[slot] = next_obs
+        self.terminated[slot], self.truncated[slot] = terminated, truncated
+        self.offset[slot] = self._next_offset
+        self._next_offset = 0 if (terminated or truncated) else self._next_offset + 1
+
+    def end_episode(self) -> None:
+        """Start a new episode at the next `add` (for an episode cut short without a done flag)."""
+        self._next_offset = 0
+
+    def windows(self, slots: np.ndarray, window: int, horizon: int = 1, mode: str = "window"
+                ) -> WindowBatch:
+        """The segment around each sampled transition t (in ring slot `slots`).
+
+        window mode:  seq = e_{t-l} … e_{t+horizon-1}; anchor = l-1, so the encoder run over the first
+                      l positions from a zero state gives c_t (exactly what the agent acted with).
+        episode mode: seq = [0, e_0, e_1, …] from the start of t's episode (a zero start step, then the
+                      episode); anchor = t, so the output there has consumed e_0 … e_{t-1}.
+        """
+        n = len(slots)
+        step = self.global_step(slots)
+        offset = self.offset[slots]
+        length = window + horizon
+        if mode == "window":
+            rel = np.arange(-window, horizon)[None, :]  # relative to t
+            anchor = np.full(n, window - 1)
+        else:
+            rel = np.arange(length)[None, :] - 1 - offset[:, None]  # position p holds e_{p-1}
+            anchor = offset.copy()
+        target = step[:, None] + rel
+        valid = (offset[:, None] + rel >= 0) & (target < self.total) & (target >= self.total - len(self))
+        tslot = target % self.capacity
+        # Later steps must belong to the same episode: their offset continues t's offset.
+        valid &= self.offset[tslot] == offset[:, None] + rel
+        seq = self.transition[tslot] * valid[..., None]
+        return WindowBatch(seq=seq, valid=valid, anchor=anchor, obs=self.transition[slots, : self.obs_dim],
+                           act=self.transition[slots, self.obs_dim : -1], rew=self.transition[slots, -1],
+                           next_obs=self.next_obs[slots], terminated=self.terminated[slots])
+
+    def sample_windows(self, n: int, rng: np.random.Generator, window: int, horizon: int = 1,
+                       mode: str = "window") -> WindowBatch:
+        """Uniformly sampled transitions with their windows; in episode mode only steps t < l."""
+        slots = self.sample_slots(n, rng)
+        if mode == "episode":
+            slots = self._episode_start_slots(slots, rng, window)
+        return self.windows(slots, window, horizon, mode)
+
+    def _episode_start_slots(self, slots: np.ndarray, rng: np.random.Generator, window: int) -> np.ndarray:
+        """Move each draw into the first l steps of its episode (never past the draw itself); redraw
+        the few whose episode start has already left the FIFO."""
+        out = np.empty_like(slots)
+        todo = np.arange(len(slots))
+        for _ in range(100):
+            offset = self.offset[slots[todo]]
+            start = self.global_step(slots[todo]) - offset
+            shift = np.minimum(rng.integers(0, window, size=len(todo)), offset)
+            keep = start >= self.total - len(self)
+            out[todo[keep]] = (start[keep] + shift[keep]) % self.capacity
+            todo = todo[~keep]
+            if len(todo) == 0:
+                return out
+            slots[todo] = self.sample_slots(len(todo), rng)
+        raise RuntimeError("no episode start left in the buffer: is buffer_size shorter than an episode?")
+
+
+@dataclass
+class RLBatch:
+    context: np.ndarray
+    obs: np.ndarray
+    act: np.ndarray
+    rew: np.ndarray
+    next_context: np.ndarray
+    next_obs: np.ndarray
+    terminated: np.ndarray
+
+
+class RLBuffer(_Ring):
+    """D_rl: (c, s, a, r, c', s', terminated); contexts as stored when the step was taken."""
+
+    def __init__(self, capacity: int, obs_dim: int, act_dim: int, context_dim: int) -> None:
+        super().__init__(capacity)
+        self.context = np.zeros((capacity, context_dim), dtype=np.float32)
+        self.obs = np.zeros((capacity, obs_dim), dtype=np.float32)
+        self.act = np.zeros((capacity, act_dim), dtype=np.float32)
+        self.rew = np.zeros(capacity, dtype=np.float32)
+        self.next_context = np.zeros((capacity, context_dim), dtype=np.float32)
+        self.next_obs = np.zeros((capacity, obs_dim), dtype=np.float32)
+        self.terminated = np.zeros(capacity, dtype=np.float32)
+
+    def add(self, context, obs, act, rew: float, next_context, next_obs, terminated: bool) -> None:
+        slot = self._advance()
+        self.context[slot], self.obs[slot], self.act[slot], self.rew[slot] = context, obs, act, rew
+        self.next_context[slot], self.next_obs[slot] = next_context, next_obs
+        self.terminated[slot] = terminated
+
+    def batch(self, slots: np.ndarray) -> RLBatch:
+        return RLBatch(self.context[slots], self.obs[slots], self.act[slots], self.rew[slots],
+                       self.next_context[slots], self.next_obs[slots], self.terminated[slots])
+
+    def sample(self, n: int, rng: np.random.Generator) -> RLBatch:
+        return self.batch(self.sample_slots(n, rng))

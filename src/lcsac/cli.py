@@ -1,0 +1,108 @@
+"""`lcsac train` and `lcsac eval`.
+
+Config precedence: defaults < --config FILE.yaml < --algo/--env/--steps/--seed < --set key=value.
+Every value is validated before anything is written; a bad one exits with status 2 and one line.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+from lcsac.config import Config, ConfigError, describe_fields
+from lcsac.envs import EnvError
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message: str):  # one line, status 2 (argparse prints the whole usage otherwise)
+        self.exit(2, f"{self.prog}: error: {message}\n")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = _Parser(prog="lcsac", description="Latent-Context Soft Actor-Critic (LC-SAC) and SAC.",
+                     epilog="Run 'lcsac train --help' for every config field and its default.")
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
+
+    train = sub.add_parser("train", help="train LC-SAC or SAC and write a run directory",
+                           formatter_class=argparse.RawDescriptionHelpFormatter,
+                           description="Train LC-SAC or SAC. Writes OUT/config.yaml, eval.csv, train.csv, "
+                                       "tb/ and checkpoint/.",
+                           epilog="config fields (set with --set key=value or in --config FILE.yaml):\n"
+                                  + describe_fields())
+    train.add_argument("--algo", help="lcsac or sac (default: lcsac)")
+    train.add_argument("--env", help="Gymnasium environment id (default: lcsac/PointGoal-v0)")
+    train.add_argument("--steps", help="environment steps (default: 100000)")
+    train.add_argument("--seed", help="random seed (default: 0)")
+    train.add_argument("--device", help="cpu, cuda or cuda:N (default: cpu)")
+    train.add_argument("--out", type=Path, help="run directory to write (default: none, nothing is saved)")
+    train.add_argument("--config", type=Path, help="YAML file of config fields")
+    train.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                       help="override one config field; repeatable")
+    train.add_argument("--force", action="store_true", help="overwrite an existing run in --out")
+    train.add_argument("--quiet", action="store_true", help="no progress bar")
+
+    ev = sub.add_parser("eval", help="evaluate a run's final checkpoint; prints one JSON line")
+    ev.add_argument("run_dir", type=Path)
+    ev.add_argument("--episodes", type=int, default=None, help="episodes (default: the run's eval_episodes)")
+    ev.add_argument("--device", default=None, help="torch device (default: the run's)")
+    return parser
+
+
+def config_from_args(args: argparse.Namespace) -> Config:
+    config = Config.from_yaml(args.config) if args.config else Config()
+    direct = {k: getattr(args, k) for k in ("algo", "env", "steps", "seed", "device")
+              if getattr(args, k) is not None}
+    values = {k: Config.parse_assignment(f"{k}={v}")[1] if k in ("steps", "seed") else v
+              for k, v in direct.items()}
+    values.update(Config.parse_assignment(text) for text in args.set)
+    return Config.from_dict(values, base=config)
+
+
+def _train(args: argparse.Namespace) -> int:
+    from lcsac.trainer import LCSAC
+
+    config = config_from_args(args)
+    if args.out is not None:
+        _check_out(args.out, args.force)
+    model = LCSAC(config)
+    rows = model.learn(out=args.out, progress=False if args.quiet else None)
+    final = rows[-1]
+    print(json.dumps({"algo": config.algo, "env": config.env, "steps": model.step, **final}))
+    return 0
+
+
+def _check_out(out: Path, force: bool) -> None:
+    if (out / "config.yaml").exists() and not force:
+        raise ConfigError(f"--out {out}: a run is already there; use --force to overwrite it")
+    if out.exists() and not out.is_dir():
+        raise ConfigError(f"--out {out}: exists and is not a directory")
+
+
+def _eval(args: argparse.Namespace) -> int:
+    from lcsac.trainer import LCSAC
+
+    if not (args.run_dir / "config.yaml").exists():
+        raise ConfigError(f"{args.run_dir}: not a run directory (no config.yaml)")
+    if args.episodes is not None and args.episodes < 1:
+        raise ConfigError(f"--episodes={args.episodes}: must be >= 1")
+    model = LCSAC.load(args.run_dir, device=args.device)
+    print(json.dumps(model.evaluate(args.episodes)))
+    return 0
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    try:
+        return {"train": _train, "eval": _eval}[args.command](args)
+    except (ConfigError, EnvError) as e:
+        print(f"lcsac: error: {e}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("lcsac: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,222 @@
+"""One place for every option: the `Config` dataclass, its defaults (SPEC §1), and its validation.
+
+Every field is typed and range-checked before anything runs; `--set key=value`, YAML files and the
+Python API all go through `Config.from_dict`, so a bad value is rejected the same way everywhere.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import difflib
+import re
+from dataclasses import dataclass, field, fields
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+
+class ConfigError(ValueError):
+    """A config key or value that is not allowed; the message names the key and what is allowed."""
+
+
+def _opt(default: Any, help: str, *, choices: tuple[str, ...] | None = None,
+         low: float | None = None, high: float | None = None,
+         low_open: bool = False, pattern: str | None = None) -> Any:
+    meta = {"help": help, "choices": choices, "low": low, "high": high, "low_open": low_open,
+            "pattern": pattern}
+    if isinstance(default, list):
+        return field(default_factory=lambda: list(default), metadata=meta)
+    return field(default=default, metadata=meta)
+
+
+@dataclass
+class Config:
+    """Everything a run needs; `config.yaml` in a run directory is this, fully resolved."""
+
+    # --- the run ---
+    algo: str = _opt("lcsac", "algorithm: lcsac (with context) or sac (context off, no encoder)",
+                     choices=("lcsac", "sac"))
+    env: str = _opt("lcsac/PointGoal-v0", "Gymnasium environment id")
+    steps: int = _opt(100_000, "environment steps to train for", low=1)
+    seed: int = _opt(0, "seed for torch, numpy, the environments and the action space", low=0)
+    device: str = _opt("cpu", "torch device: cpu, cuda, cuda:N", pattern=r"cpu|cuda(:\d+)?")
+    threads: int = _opt(0, "torch CPU threads (0: one per available core)", low=0)
+
+    # --- SAC (paper eqs. 6-8) ---
+    batch_size: int = _opt(128, "SAC mini-batch size", low=1)
+    lr: float = _opt(3e-4, "Adam learning rate of actor, critics and encoder", low=0, low_open=True)
+    gamma: float = _opt(0.99, "discount factor", low=0, high=1, low_open=True)
+    tau: float = _opt(0.005, "Polyak coefficient of the target critics", low=0, high=1, low_open=True)
+    alpha: float = _opt(0.2, "entropy coefficient (initial value when autotune_alpha)", low=0)
+    autotune_alpha: bool = _opt(False, "tune alpha towards entropy -|A| instead of keeping it fixed")
+    hidden_sizes: list = _opt([256, 256], "hidden layer sizes of the actor and critic MLPs")
+    buffer_size: int = _opt(1_000_000, "capacity (transitions) of each replay buffer, D_c and D_rl (rlbs)",
+                            low=1)
+    update_start: int = _opt(2000, "random actions and no updates for this many steps", low=0)
+    rl_update_every: int = _opt(50, "N_rl: run SAC updates every this many env steps", low=1)
+    rl_updates_per_step: float = _opt(1.0, "SAC updates per env step in each burst", low=0, low_open=True)
+
+    # --- context encoder and contrastive loss (paper eqs. 4-5) ---
+    context_dim: int = _opt(5, "d: context vector size", low=1)
+    context_type: str = _opt("deterministic", "deterministic (mu) or probabilistic (mu, log_std)",
+                             choices=("deterministic", "probabilistic"))
+    context_mode: str = _opt("window", "window: last l transitions, fresh LSTM state; episode: LSTM "
+                             "state carried from the episode start", choices=("window", "episode"))
+    window: int = _opt(20, "l: transitions per context window", low=1)
+    positive: str = _opt("sar", "what the context predicts: next (s, a, r) or next s alone",
+                         choices=("sar", "s"))
+    anchors: str = _opt("last", "InfoNCE anchors: last step of each window, or every step",
+                        choices=("last", "all"))
+    horizon: int = _opt(1, "k: predict the next k transitions (one W_k each)", low=1)
+    beta_critic: float = _opt(0.0, "beta_1: weight of the critic loss in the encoder objective", low=0)
+    beta_kl: float = _opt(0.0, "beta_2: weight of KL(q(c|e) || N(0, I)) (probabilistic context)", low=0)
+    freeze_encoder: bool = _opt(False, "never train the encoder (reproduces the authors' released code)")
+    encoder_hidden: int = _opt(128, "width of the encoder's Linear-LSTM-Linear layers", low=1)
+    context_batch_size: int = _opt(128, "N: windows per encoder update (InfoNCE batch)", low=2)
+    context_update_every: int = _opt(5000, "N_c: run encoder updates every this many env steps", low=1)
+    context_updates_per_step: float = _opt(1.0, "encoder updates per env step in each burst",
+                                           low=0, low_open=True)
+
+    # --- evaluation and logging ---
+    eval_every: int = _opt(10_000, "evaluate every this many env steps", low=1)
+    eval_episodes: int = _opt(10, "episodes per evaluation (deterministic action, c = mu)", low=1)
+    max_episode_steps: int = _opt(0, "truncate episodes after this many steps (0: the env's own limit)",
+                                  low=0)
+    log_every: int = _opt(1000, "write a train.csv row every this many env steps", low=1)
+
+    def __post_init__(self) -> None:
+        self.validate()
+
+    # ------------------------------------------------------------------ validation
+    def validate(self) -> None:
+        """Check every field's type and range, then the cross-field rules; report all errors at once."""
+        errors = [msg for f in fields(self) if (msg := _check_field(f, getattr(self, f.name)))]
+        if not errors:
+            if self.buffer_size < max(self.batch_size, self.context_batch_size):
+                errors.append(f"buffer_size={self.buffer_size}: must be >= batch_size and "
+                              f"context_batch_size ({max(self.batch_size, self.context_batch_size)})")
+            if self.autotune_alpha and self.alpha <= 0:
+                errors.append(f"alpha={self.alpha}: autotune_alpha needs an initial alpha > 0")
+            if self.beta_kl > 0 and self.context_type != "probabilistic":
+                errors.append(f"beta_kl={self.beta_kl}: the KL term needs context_type=probabilistic")
+        if errors:
+            raise ConfigError("; ".join(errors))
+
+    @property
+    def uses_context(self) -> bool:
+        return self.algo == "lcsac"
+
+    @staticmethod
+    def burst(every: int, per_step: float) -> int:
+        """Updates in one burst: every · per_step, at least one."""
+        return max(1, round(every * per_step))
+
+    # ------------------------------------------------------------------ conversion
+    @classmethod
+    def from_dict(cls, values: dict[str, Any], base: Config | None = None) -> Config:
+        """`base` (or the defaults) updated with `values`; unknown keys and bad values raise ConfigError."""
+        known = {f.name: f for f in fields(cls)}
+        unknown = [k for k in values if k not in known]
+        if unknown:
+            key = unknown[0]
+            close = difflib.get_close_matches(key, known, n=3)
+            hint = f" (did you mean {', '.join(close)}?)" if close else ""
+            raise ConfigError(f"unknown config key '{key}'{hint}; known keys: {', '.join(known)}")
+        merged = dataclasses.asdict(base) if base is not None else {}
+        for key, raw in values.items():
+            merged[key] = _coerce(known[key], raw)
+        return cls(**merged)
+
+    def to_dict(self) -> dict[str, Any]:
+        return dataclasses.asdict(self)
+
+    def to_yaml(self, path: str | Path) -> None:
+        Path(path).write_text(yaml.safe_dump(self.to_dict(), sort_keys=False))
+
+    @classmethod
+    def from_yaml(cls, path: str | Path, base: Config | None = None) -> Config:
+        try:
+            data = yaml.safe_load(Path(path).read_text()) or {}
+        except yaml.YAMLError as e:
+            raise ConfigError(f"{path}: not valid YAML ({e.__class__.__name__})") from None
+        if not isinstance(data, dict):
+            raise ConfigError(f"{path}: expected a mapping of config keys to values")
+        return cls.from_dict(data, base)
+
+    def replace(self, **values: Any) -> Config:
+        return Config.from_dict(values, base=self)
+
+    @staticmethod
+    def parse_assignment(text: str) -> tuple[str, Any]:
+        """'key=value' from the command line, the value read as YAML (so 1e-3, true, [64, 64] work)."""
+        key, sep, value = text.partition("=")
+        if not sep or not key:
+            raise ConfigError(f"--set expects key=value, got '{text}'")
+        try:
+            parsed = yaml.safe_load(value) if value.strip() else value
+        except yaml.YAMLError:
+            parsed = value
+        return key.strip(), parsed
+
+
+def describe_fields() -> str:
+    """Every config field with its default and help, for `lcsac train --help`."""
+    lines = []
+    for f in fields(Config):
+        default = f.default if f.default is not dataclasses.MISSING else f.default_factory()
+        allowed = f" {{{'|'.join(f.metadata['choices'])}}}" if f.metadata["choices"] else ""
+        lines.append(f"  {f.name}{allowed} = {default!r}\n      {f.metadata['help']}")
+    return "\n".join(lines)
+
+
+def _type_name(f: dataclasses.Field) -> str:
+    return {"list": "list of positive ints"}.get(str(f.type), str(f.type))
+
+
+def _coerce(f: dataclasses.Field, raw: Any) -> Any:
+    """Gentle conversions users expect: 1e6 for an int field, '3e-4' for a float, a scalar for a list."""
+    if f.type == "int" and isinstance(raw, float) and raw.is_integer():
+        return int(raw)
+    if f.type in ("int", "float") and isinstance(raw, str):
+        try:
+            number = float(raw)
+        except ValueError:
+            return raw
+        return int(number) if f.type == "int" and number.is_integer() else number
+    if f.type == "list" and isinstance(raw, int) and not isinstance(raw, bool):
+        return [raw]
+    if f.type == "list" and isinstance(raw, tuple):
+        return list(raw)
+    return raw
+
+
+def _check_field(f: dataclasses.Field, value: Any) -> str | None:
+    """None if `value` is allowed for field `f`, else a message naming the key and what is allowed."""
+    name, meta, kind = f.name, f.metadata, str(f.type)
+    if kind == "bool":
+        ok = isinstance(value, bool)
+    elif kind == "int":
+        ok = isinstance(value, int) and not isinstance(value, bool)
+    elif kind == "float":
+        ok = isinstance(value, (int, float)) and not isinstance(value, bool)
+    elif kind == "str":
+        ok = isinstance(value, str)
+    else:  # list of positive ints
+        ok = (isinstance(value, list) and len(value) > 0
+              and all(isinstance(v, int) and not isinstance(v, bool) and v > 0 for v in value))
+    if not ok:
+        return f"{name}={value!r}: expected {_type_name(f)}"
+    if kind in ("int", "float"):
+        low, high = meta["low"], meta["high"]
+        if value != value or value in (float("inf"), float("-inf")):
+            return f"{name}={value!r}: must be a finite number"
+        if low is not None and (value <= low if meta["low_open"] else value < low):
+            return f"{name}={value!r}: must be {'>' if meta['low_open'] else '>='} {low:g}"
+        if high is not None and value > high:
+            return f"{name}={value!r}: must be <= {high:g}"
+    if meta["choices"] and value not in meta["choices"]:
+        return f"{name}={value!r}: allowed values are {', '.join(meta['choices'])}"
+    if meta["pattern"] and not re.fullmatch(meta["pattern"], value):
+        return f"{name}={value!r}: must match {meta['pattern']}"
+    return None

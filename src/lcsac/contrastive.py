@@ -1,0 +1,46 @@
+"""The contrastive prediction loss L_CP (InfoNCE, paper eq. 4) with a log-bilinear score.
+
+f_k(e, c) = exp(e W_k cᵀ). For every anchor context c_n (row) the candidates are the positives of all
+N windows in the batch (columns); the diagonal is the true next transition. The loss is the
+cross-entropy of the N×N score matrix against its diagonal (computed with a max-subtracted logsumexp),
+and `accuracy` is how often the positive gets the highest score (chance is 1/N).
+"""
+
+from __future__ import annotations
+
+import torch
+import torch.nn.functional as F
+from torch import Tensor, nn
+
+
+class InfoNCE(nn.Module):
+    """Holds W_k ∈ R^{|e|×d} for k = 1..horizon as a registered parameter (it moves with `.to`)."""
+
+    def __init__(self, positive_dim: int, context_dim: int, horizon: int = 1) -> None:
+        super().__init__()
+        self.W = nn.Parameter(torch.empty(horizon, positive_dim, context_dim))
+        nn.init.normal_(self.W, std=(positive_dim * context_dim) ** -0.5)
+
+    def forward(self, context: Tensor, positives: Tensor, valid: Tensor | None = None
+                ) -> tuple[Tensor, Tensor]:
+        """Loss and top-1 accuracy.
+
+        context   [N, J, d]      J anchors per window (J = 1 for `anchors=last`)
+        positives [N, J, K, |e|] the transition k steps after each anchor
+        valid     [N, J, K]      False where that transition does not exist (episode ended, padding):
+                                 such pairs are neither scored as anchors nor offered as negatives.
+        """
+        n, j, k, _ = positives.shape
+        projected = torch.einsum("njke,ked->njkd", positives, self.W)  # e W_k
+        logits = torch.einsum("njd,mjkd->jknm", context, projected)  # [J, K, anchor n, candidate m]
+        labels = torch.arange(n, device=context.device).expand(j, k, n)
+        if valid is None:
+            logits, labels = logits.reshape(-1, n), labels.reshape(-1)
+        else:
+            valid = valid.permute(1, 2, 0)  # [J, K, N]
+            logits = logits.masked_fill(~valid[:, :, None, :], float("-inf"))
+            logits, labels = logits[valid], labels[valid]
+        logits = logits - logits.max(dim=-1, keepdim=True).values.detach()
+        loss = F.cross_entropy(logits, labels)
+        accuracy = (logits.argmax(dim=-1) == labels).float().mean()
+        return loss, accuracy

@@ -1,0 +1,72 @@
+"""The context encoder q_ω(c | e): Linear → ReLU → LSTM → Linear → ReLU → head(s) (SPEC §1).
+
+Input per step is e_t = concat(s_t, a_t, r_t). The deterministic context is the `mu` head; the
+probabilistic one adds a `log_std` head (clamped to [-20, 2]) and samples c = mu + σ·ε while training.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import torch
+from torch import Tensor, nn
+
+LOG_STD_MIN, LOG_STD_MAX = -20.0, 2.0
+
+
+@dataclass
+class ContextDistribution:
+    """Per-step context statistics, shape [..., d]; `log_std` is None for a deterministic context."""
+
+    mu: Tensor
+    log_std: Tensor | None
+
+    def sample(self) -> Tensor:
+        """c = mu + exp(log_std)·ε (reparameterised), or mu for a deterministic context."""
+        if self.log_std is None:
+            return self.mu
+        return self.mu + self.log_std.exp() * torch.randn_like(self.mu)
+
+    def kl_to_standard_normal(self) -> Tensor:
+        """KL(N(mu, σ²) ‖ N(0, I)) summed over the context dimensions, shape [...]."""
+        if self.log_std is None:
+            raise ValueError("the KL term needs a probabilistic context (context_type=probabilistic)")
+        var = (2 * self.log_std).exp()
+        return 0.5 * (self.mu**2 + var - 1.0 - 2 * self.log_std).sum(-1)
+
+    def __getitem__(self, index) -> ContextDistribution:
+        return ContextDistribution(self.mu[index], None if self.log_std is None else self.log_std[index])
+
+
+class ContextEncoder(nn.Module):
+    """Maps a sequence of transitions [B, T, |s|+|a|+1] to a context for every prefix, [B, T, d]."""
+
+    def __init__(self, transition_dim: int, context_dim: int, hidden: int = 128,
+                 probabilistic: bool = False) -> None:
+        super().__init__()
+        self.transition_dim, self.context_dim, self.probabilistic = transition_dim, context_dim, probabilistic
+        self.input = nn.Linear(transition_dim, hidden)
+        self.lstm = nn.LSTM(hidden, hidden, num_layers=1, batch_first=True)
+        self.output = nn.Linear(hidden, hidden)
+        self.mu = nn.Linear(hidden, context_dim)
+        self.log_std = nn.Linear(hidden, context_dim) if probabilistic else None
+
+    def forward(self, transitions: Tensor, state: tuple[Tensor, Tensor] | None = None
+                ) -> tuple[ContextDistribution, tuple[Tensor, Tensor]]:
+        """Contexts after each step of `transitions`, starting from `state` (zeros when None)."""
+        h, state = self.recurrent(transitions, state)
+        return self.heads(h), state
+
+    def recurrent(self, transitions: Tensor, state: tuple[Tensor, Tensor] | None = None
+                  ) -> tuple[Tensor, tuple[Tensor, Tensor]]:
+        """LSTM outputs [B, T, hidden]; the heads can then run on the anchor steps only."""
+        x = torch.relu(self.input(transitions))  # one input projection for the whole sequence
+        return self.lstm(x, state)
+
+    def heads(self, h: Tensor) -> ContextDistribution:
+        """The context heads on LSTM outputs h [..., hidden]."""
+        z = torch.relu(self.output(h))
+        log_std = None
+        if self.log_std is not None:
+            log_std = self.log_std(z).clamp(LOG_STD_MIN, LOG_STD_MAX)
+        return ContextDistribution(self.mu(z), log_std)

@@ -1,0 +1,176 @@
+"""Soft Actor-Critic on concat(s, c) (paper eqs. 6-8). With context_dim = 0 it is plain SAC.
+
+The twin critics are one ensemble evaluated with a single batched matrix product per layer; the
+actor's loss only accumulates gradients into the actor, so the critic weight-gradients it would
+throw away are never computed.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import torch
+from torch import Tensor, nn
+
+LOG_STD_MIN, LOG_STD_MAX = -5.0, 2.0
+
+
+@dataclass
+class Batch:
+    """A D_rl mini-batch as tensors; `context` and `next_context` are [B, 0] for plain SAC."""
+
+    context: Tensor
+    obs: Tensor
+    act: Tensor
+    rew: Tensor
+    next_context: Tensor
+    next_obs: Tensor
+    terminated: Tensor
+
+
+def mlp(sizes: list[int]) -> nn.Sequential:
+    layers: list[nn.Module] = []
+    for i in range(len(sizes) - 1):
+        layers += [nn.Linear(sizes[i], sizes[i + 1]), nn.ReLU()]
+    return nn.Sequential(*layers)
+
+
+class EnsembleLinear(nn.Module):
+    """`n` independent linear layers, [n, B, in] -> [n, B, out], initialised like nn.Linear."""
+
+    def __init__(self, n: int, in_dim: int, out_dim: int) -> None:
+        super().__init__()
+        bound = 1.0 / math.sqrt(in_dim)
+        self.weight = nn.Parameter(torch.empty(n, in_dim, out_dim).uniform_(-bound, bound))
+        self.bias = nn.Parameter(torch.empty(n, 1, out_dim).uniform_(-bound, bound))
+
+    def forward(self, x: Tensor) -> Tensor:
+        return torch.baddbmm(self.bias, x, self.weight)
+
+
+class TwinCritic(nn.Module):
+    """Q_φ1, Q_φ2 (s, a, c) as one ensemble; returns [2, B]."""
+
+    def __init__(self, in_dim: int, hidden_sizes: list[int], n: int = 2) -> None:
+        super().__init__()
+        sizes = [in_dim, *hidden_sizes, 1]
+        pairs = zip(sizes[:-1], sizes[1:], strict=True)
+        self.layers = nn.ModuleList(EnsembleLinear(n, a, b) for a, b in pairs)
+        self.n = n
+
+    def forward(self, obs: Tensor, context: Tensor, act: Tensor) -> Tensor:
+        x = torch.cat([obs, context, act], dim=-1).expand(self.n, -1, -1)
+        for layer in self.layers[:-1]:
+            x = torch.relu(layer(x))
+        return self.layers[-1](x).squeeze(-1)
+
+
+class Actor(nn.Module):
+    """π_θ(a | s, c): tanh-squashed diagonal Gaussian, rescaled to the action bounds."""
+
+    def __init__(self, in_dim: int, act_dim: int, hidden_sizes: list[int],
+                 act_low: Tensor, act_high: Tensor) -> None:
+        super().__init__()
+        self.trunk = mlp([in_dim, *hidden_sizes])
+        self.mean = nn.Linear(hidden_sizes[-1], act_dim)
+        self.log_std = nn.Linear(hidden_sizes[-1], act_dim)
+        self.register_buffer("act_scale", (act_high - act_low) / 2)
+        self.register_buffer("act_bias", (act_high + act_low) / 2)
+
+    def forward(self, obs: Tensor, context: Tensor) -> tuple[Tensor, Tensor]:
+        h = self.trunk(torch.cat([obs, context], dim=-1))
+        log_std = torch.tanh(self.log_std(h))
+        log_std = LOG_STD_MIN + 0.5 * (LOG_STD_MAX - LOG_STD_MIN) * (log_std + 1)
+        return self.mean(h), log_std
+
+    def sample(self, obs: Tensor, context: Tensor) -> tuple[Tensor, Tensor]:
+        """a ~ π(·|s, c) (reparameterised) and log π(a|s, c) with the tanh change of variables."""
+        mean, log_std = self(obs, context)
+        std = log_std.exp()
+        u = mean + std * torch.randn_like(mean)
+        y = torch.tanh(u)
+        log_prob = (-0.5 * ((u - mean) / std) ** 2 - log_std - 0.5 * math.log(2 * math.pi)).sum(-1)
+        log_prob = log_prob - torch.log(self.act_scale * (1 - y.pow(2)) + 1e-6).sum(-1)
+        return y * self.act_scale + self.act_bias, log_prob
+
+    def deterministic(self, obs: Tensor, context: Tensor) -> Tensor:
+        mean, _ = self(obs, context)
+        return torch.tanh(mean) * self.act_scale + self.act_bias
+
+
+class SAC(nn.Module):
+    """Actor, twin critics with Polyak-averaged targets, α fixed or tuned; `update` is one gradient step."""
+
+    def __init__(self, obs_dim: int, act_dim: int, context_dim: int, act_low, act_high, *,
+                 hidden_sizes: list[int], lr: float, gamma: float, tau: float, alpha: float,
+                 autotune_alpha: bool) -> None:
+        super().__init__()
+        low = torch.as_tensor(act_low, dtype=torch.float32)
+        high = torch.as_tensor(act_high, dtype=torch.float32)
+        self.actor = Actor(obs_dim + context_dim, act_dim, hidden_sizes, low, high)
+        self.critic = TwinCritic(obs_dim + context_dim + act_dim, hidden_sizes)
+        self.critic_target = TwinCritic(obs_dim + context_dim + act_dim, hidden_sizes)
+        self.critic_target.load_state_dict(self.critic.state_dict())
+        self.critic_target.requires_grad_(False)
+        self.gamma, self.tau, self.autotune = gamma, tau, autotune_alpha
+        self.log_alpha = nn.Parameter(torch.tensor(math.log(alpha) if alpha > 0 else -math.inf),
+                                      requires_grad=autotune_alpha)
+        self.target_entropy = -float(act_dim)
+        self.q_optimizer = torch.optim.Adam(self.critic.parameters(), lr=lr, fused=True)
+        self.pi_optimizer = torch.optim.Adam(self.actor.parameters(), lr=lr, fused=True)
+        self.alpha_optimizer = None
+        if autotune_alpha:
+            self.alpha_optimizer = torch.optim.Adam([self.log_alpha], lr=lr, fused=True)
+
+    @property
+    def alpha(self) -> Tensor:
+        return self.log_alpha.detach().exp()
+
+    def td_target(self, rew: Tensor, next_obs: Tensor, next_context: Tensor, terminated: Tensor) -> Tensor:
+        """r + γ(1 − terminated)(min_i Q̄_i(s', a', c') − α log π(a'|s', c')), a' ~ π(·|s', c') (eq. 7).
+
+        Truncation is not termination: a time-limited step still bootstraps.
+        """
+        with torch.no_grad():
+            next_act, next_log_pi = self.actor.sample(next_obs, next_context)
+            next_q = self.critic_target(next_obs, next_context, next_act).min(dim=0).values
+            return rew + self.gamma * (1.0 - terminated) * (next_q - self.alpha * next_log_pi)
+
+    def critic_loss(self, obs: Tensor, context: Tensor, act: Tensor, rew: Tensor, next_obs: Tensor,
+                    next_context: Tensor, terminated: Tensor) -> Tensor:
+        """J_Q(φ1) + J_Q(φ2), each ½ E[(Q_φi(s, a, c) − Q̂)²] (eq. 6)."""
+        target = self.td_target(rew, next_obs, next_context, terminated)
+        q = self.critic(obs, context, act)
+        return 0.5 * ((q - target) ** 2).mean(dim=1).sum()
+
+    def update(self, b: Batch) -> dict[str, Tensor]:
+        """One SAC step on a D_rl batch. Stored contexts are inputs only: no gradient reaches them."""
+        context, next_context = b.context.detach(), b.next_context.detach()
+
+        # Soft policy evaluation (eqs. 6-7).
+        loss_q = self.critic_loss(b.obs, context, b.act, b.rew, b.next_obs, next_context, b.terminated)
+        self.q_optimizer.zero_grad(set_to_none=True)
+        loss_q.backward()
+        self.q_optimizer.step()
+
+        # Soft policy improvement (eq. 8): J_π = E[α log π(a|s, c) − min_i Q_φi(s, a, c)].
+        act, log_pi = self.actor.sample(b.obs, context)
+        q_pi = self.critic(b.obs, context, act).min(dim=0).values
+        loss_pi = (self.alpha * log_pi - q_pi).mean()
+        self.pi_optimizer.zero_grad(set_to_none=True)
+        loss_pi.backward(inputs=list(self.actor.parameters()))
+        self.pi_optimizer.step()
+
+        if self.alpha_optimizer is not None:
+            loss_alpha = -(self.log_alpha * (log_pi.detach() + self.target_entropy)).mean()
+            self.alpha_optimizer.zero_grad(set_to_none=True)
+            loss_alpha.backward()
+            self.alpha_optimizer.step()
+
+        with torch.no_grad():  # Polyak averaging: φ̄ ← τ φ + (1 − τ) φ̄
+            for p, p_target in zip(self.critic.parameters(), self.critic_target.parameters(), strict=True):
+                p_target.lerp_(p, self.tau)
+
+        return {"loss_q": loss_q.detach(), "loss_pi": loss_pi.detach(), "alpha": self.alpha,
+                "q_mean": q_pi.detach().mean(), "entropy": -log_pi.detach().mean()}
