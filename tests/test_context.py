@@ -1,0 +1,54 @@
+"""One protocol for acting and training: the context the agent acted with at step t is the one the
+encoder gives for t's window as D_c cuts it."""
+
+import numpy as np
+import pytest
+import torch
+
+from lcsac import LCSAC
+
+
+@pytest.mark.parametrize("mode", ["window", "episode"])
+def test_acting_context_equals_context_recomputed_from_buffer(mode, tiny):
+    # No updates (update_start > steps): the encoder is the same at collection time and now.
+    model = LCSAC(tiny(update_start=10_000, steps=400, context_mode=mode, window=8,
+                         eval_every=10_000))
+    model.learn()
+    agent = model.agent
+    slots = np.arange(len(agent.rl_buffer))
+    if mode == "episode":  # training windows in episode mode cover the first l steps of an episode
+        slots = slots[agent.context_buffer.offset[slots] < 8]
+    batch = agent.context_buffer.windows(slots, window=8, horizon=1, mode=mode)
+    with torch.no_grad():
+        dist, _ = agent.encoder(torch.as_tensor(batch.seq[:, :8 if mode == "window" else 9]))
+        rows = torch.arange(len(slots))
+        recomputed = dist.mu[rows, torch.as_tensor(batch.anchor)].numpy()
+        if mode == "window":  # c' is the window shifted by one step, which ends with e_t
+            following = agent.encoder(torch.as_tensor(batch.seq[:, 1:9]))[0].mu[:, -1].numpy()
+        else:  # c' is the next output of the same carried LSTM state
+            following = dist.mu[rows, torch.as_tensor(batch.anchor + 1)].numpy()
+    np.testing.assert_allclose(agent.rl_buffer.context[slots], recomputed, atol=1e-5)
+    np.testing.assert_allclose(agent.rl_buffer.next_context[slots], following, atol=1e-5)
+    # the context really depends on the history (not a constant)
+    assert np.ptp(recomputed, axis=0).max() > 1e-3
+
+
+def test_next_context_is_the_context_acted_with_at_the_next_step(tiny):
+    model = LCSAC(tiny(update_start=10_000, steps=300, eval_every=10_000))
+    model.learn()
+    rl, dc = model.agent.rl_buffer, model.agent.context_buffer
+    n = len(rl)
+    same_episode = dc.offset[1:n] == dc.offset[: n - 1] + 1
+    np.testing.assert_array_equal(rl.next_context[: n - 1][same_episode], rl.context[1:n][same_episode])
+    assert same_episode.sum() > 200
+
+
+def test_first_context_of_an_episode_is_the_all_padding_context(tiny):
+    model = LCSAC(tiny(update_start=10_000, steps=200, eval_every=10_000))
+    model.learn()
+    rl, dc = model.agent.rl_buffer, model.agent.context_buffer
+    starts = dc.offset[: len(rl)] == 0
+    assert starts.sum() == 4  # 200 steps of 50-step episodes
+    history = model.agent.history(training=False)
+    np.testing.assert_allclose(rl.context[: len(rl)][starts], np.repeat(history.reset()[None], 4, 0),
+                               atol=1e-6)

@@ -1,0 +1,60 @@
+"""The encoder must really learn (the authors' released code never stepped its optimizer)."""
+
+import numpy as np
+import torch
+
+from lcsac.agent import Agent
+from lcsac.config import Config
+from lcsac.envs import make
+
+
+def predictable_agent(**fields) -> Agent:
+    """An agent whose D_c holds episodes with a hidden per-episode action vector g: a_t = g, so the
+    next transition is predictable from the window (and only from it)."""
+    cfg = Config(encoder_hidden=32, context_batch_size=64, buffer_size=4000, lr=3e-3, **fields)
+    env = make("lcsac/PointGoal-v0")
+    torch.manual_seed(0)
+    agent = Agent(cfg, env.observation_space, env.action_space)
+    rng = np.random.default_rng(0)
+    for _ in range(100):
+        g = rng.uniform(-1, 1, size=2)
+        obs = np.zeros(2)
+        for t in range(20):
+            next_obs = obs + 0.1 * g
+            agent.context_buffer.add(obs, g, -np.linalg.norm(next_obs), next_obs, False, t == 19)
+            obs = next_obs
+    return agent
+
+
+def run(agent: Agent, updates: int) -> tuple[list[float], list[float]]:
+    losses, accs = [], []
+    for _ in range(updates):
+        s = agent.update_encoder()
+        losses.append(s["loss_infonce"].item())
+        accs.append(s["infonce_acc"].item())
+    return losses, accs
+
+
+def test_encoder_and_W_learn_to_predict_the_next_transition():
+    agent = predictable_agent()
+    before = {k: v.clone() for k, v in agent.encoder.state_dict().items()}
+    W_before = agent.infonce.W.detach().clone()
+    losses, accs = run(agent, 150)
+    for name, value in agent.encoder.state_dict().items():
+        assert not torch.equal(value, before[name]), f"encoder weight {name} did not move"
+    assert not torch.equal(agent.infonce.W.detach(), W_before)
+    assert np.mean(losses[-10:]) < np.mean(losses[:10]) - 1.0
+    chance = 1 / 64
+    assert np.mean(accs[-10:]) > 10 * chance
+
+
+def test_every_option_trains():
+    for fields in (dict(anchors="all", horizon=2), dict(positive="s"), dict(context_mode="episode"),
+                   dict(context_type="probabilistic", beta_kl=0.2), dict(beta_critic=0.5),
+                   dict(context_mode="episode", beta_critic=0.5, anchors="all")):
+        agent = predictable_agent(**fields)
+        W_before = agent.infonce.W.detach().clone()
+        losses, _ = run(agent, 30)
+        assert np.isfinite(losses).all(), fields
+        assert not torch.equal(agent.infonce.W.detach(), W_before), fields
+        assert np.mean(losses[-5:]) < np.mean(losses[:5]), fields

@@ -1,0 +1,77 @@
+import numpy as np
+import torch
+
+from lcsac import LCSAC
+from lcsac.sac import SAC, Batch
+
+
+def make_sac(context_dim=3, **kw) -> SAC:
+    torch.manual_seed(0)
+    return SAC(4, 2, context_dim, -np.ones(2), np.ones(2), hidden_sizes=[16, 16], lr=1e-3, gamma=0.9,
+               tau=0.5, alpha=0.2, autotune_alpha=kw.get("autotune_alpha", False))
+
+
+def batch(n=8, context_dim=3, terminated=0.0, requires_grad=False) -> Batch:
+    g = torch.Generator().manual_seed(1)
+    c = torch.randn(n, context_dim, generator=g).requires_grad_(requires_grad)
+    c2 = torch.randn(n, context_dim, generator=g).requires_grad_(requires_grad)
+    return Batch(c, torch.randn(n, 4, generator=g), torch.rand(n, 2, generator=g) * 2 - 1,
+                 torch.randn(n, generator=g), c2, torch.randn(n, 4, generator=g), torch.full((n,), terminated))
+
+
+def test_termination_stops_bootstrapping_and_truncation_does_not():
+    sac, b = make_sac(), batch()
+    torch.manual_seed(5)
+    terminal = sac.td_target(b.rew, b.next_obs, b.next_context, torch.ones(8))
+    assert torch.equal(terminal, b.rew)  # y = r exactly
+    torch.manual_seed(5)
+    bootstrapped = sac.td_target(b.rew, b.next_obs, b.next_context, torch.zeros(8))
+    torch.manual_seed(5)
+    a2, logp2 = sac.actor.sample(b.next_obs, b.next_context)
+    q2 = sac.critic_target(b.next_obs, b.next_context, a2).min(0).values
+    torch.testing.assert_close(bootstrapped, b.rew + 0.9 * (q2 - 0.2 * logp2))
+
+
+def test_time_limit_truncation_is_stored_as_not_terminal(tiny):
+    model = LCSAC(tiny(steps=120, algo="sac", eval_every=10_000))
+    model.learn()
+    dc_free = model.agent.rl_buffer
+    assert dc_free.terminated[:120].sum() == 0  # PointGoal only truncates (at t = 50, 100)
+
+
+def test_stored_contexts_receive_no_gradient_from_the_rl_losses():
+    sac, b = make_sac(), batch(requires_grad=True)
+    sac.update(b)
+    assert b.context.grad is None and b.next_context.grad is None
+
+
+def test_update_trains_actor_and_critics_and_moves_targets_by_tau():
+    sac, b = make_sac(), batch()
+    actor0 = [p.clone() for p in sac.actor.parameters()]
+    critic0 = [p.clone() for p in sac.critic.parameters()]
+    target0 = [p.clone() for p in sac.critic_target.parameters()]
+    sac.update(b)
+    assert all(not torch.equal(a, p) for a, p in zip(actor0, sac.actor.parameters(), strict=True))
+    assert all(not torch.equal(a, p) for a, p in zip(critic0, sac.critic.parameters(), strict=True))
+    for t0, t1, p in zip(target0, sac.critic_target.parameters(), sac.critic.parameters(), strict=True):
+        torch.testing.assert_close(t1, 0.5 * t0 + 0.5 * p)
+
+
+def test_autotune_alpha_moves_alpha_and_fixed_alpha_does_not():
+    fixed, tuned = make_sac(), make_sac(autotune_alpha=True)
+    start = fixed.alpha.item()
+    assert abs(start - 0.2) < 1e-6 and tuned.alpha.item() == start
+    for _ in range(3):
+        fixed.update(batch())
+        tuned.update(batch())
+    assert fixed.alpha.item() == start
+    assert abs(tuned.alpha.item() - start) > 1e-4
+
+
+def test_plain_sac_builds_no_encoder(tiny):
+    model = LCSAC(tiny(algo="sac"))
+    assert model.agent.encoder is None and model.agent.context_buffer is None
+    assert model.agent.context_dim == 0 and model.agent.rl_buffer.context.shape[1] == 0
+    assert set(model.agent.state_dict()) == {"sac", "q_optimizer", "pi_optimizer"}
+    first = model.agent.sac.actor.trunk[0]
+    assert first.in_features == 2  # the observation only
