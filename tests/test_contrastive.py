@@ -13,7 +13,9 @@ def test_infonce_matches_hand_computed_value():
     context = torch.tensor([[[1.0]], [[-1.0]]])  # two anchors, d = 1
     positives = torch.tensor([[[[1.0, 0.0]]], [[[0.0, 1.0]]]])  # e W = 1 and 2
     # scores s[n, m] = e_m W c_n: row 0 = [1, 2], row 1 = [-1, -2]
-    expected = -0.5 * ((1 - math.log(math.exp(1) + math.exp(2))) + (-2 - math.log(math.exp(-1) + math.exp(-2))))
+    row0 = 1 - math.log(math.exp(1) + math.exp(2))  # log-softmax of the diagonal entries
+    row1 = -2 - math.log(math.exp(-1) + math.exp(-2))
+    expected = -0.5 * (row0 + row1)
     loss, accuracy = loss_fn(context, positives)
     assert math.isclose(loss.item(), expected, rel_tol=1e-6)
     assert accuracy.item() == 0.0  # both rows put the other window's positive first

@@ -15,8 +15,9 @@ def batch(n=8, context_dim=3, terminated=0.0, requires_grad=False) -> Batch:
     g = torch.Generator().manual_seed(1)
     c = torch.randn(n, context_dim, generator=g).requires_grad_(requires_grad)
     c2 = torch.randn(n, context_dim, generator=g).requires_grad_(requires_grad)
-    return Batch(c, torch.randn(n, 4, generator=g), torch.rand(n, 2, generator=g) * 2 - 1,
-                 torch.randn(n, generator=g), c2, torch.randn(n, 4, generator=g), torch.full((n,), terminated))
+    obs, act = torch.randn(n, 4, generator=g), torch.rand(n, 2, generator=g) * 2 - 1
+    rew, next_obs = torch.randn(n, generator=g), torch.randn(n, 4, generator=g)
+    return Batch(c, obs, act, rew, c2, next_obs, torch.full((n,), terminated))
 
 
 def test_termination_stops_bootstrapping_and_truncation_does_not():

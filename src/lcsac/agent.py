@@ -42,7 +42,8 @@ class Agent:
         if cfg.uses_context:
             transition_dim = self.obs_dim + self.act_dim + 1
             self.encoder = ContextEncoder(transition_dim, cfg.context_dim, cfg.encoder_hidden,
-                                          probabilistic=cfg.context_type == "probabilistic").to(self.device)
+                                          probabilistic=cfg.context_type == "probabilistic",
+                                          squash=cfg.context_squash == "tanh").to(self.device)
             positive_dim = self.obs_dim + self.act_dim + 1 if cfg.positive == "sar" else self.obs_dim
             self.infonce = InfoNCE(positive_dim, cfg.context_dim, cfg.horizon).to(self.device)
             self.encoder_parameters = [*self.encoder.parameters(), *self.infonce.parameters()]

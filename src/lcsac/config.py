@@ -63,6 +63,8 @@ class Config:
                              choices=("deterministic", "probabilistic"))
     context_mode: str = _opt("window", "window: last l transitions, fresh LSTM state; episode: LSTM "
                              "state carried from the episode start", choices=("window", "episode"))
+    context_squash: str = _opt("tanh", "tanh bounds mu to [-1, 1] (an lcsac addition: unbounded contexts "
+                               "make SAC diverge); none is the paper's linear head", choices=("tanh", "none"))
     window: int = _opt(20, "l: transitions per context window", low=1)
     positive: str = _opt("sar", "what the context predicts: next (s, a, r) or next s alone",
                          choices=("sar", "s"))

@@ -2,6 +2,9 @@
 
 Input per step is e_t = concat(s_t, a_t, r_t). The deterministic context is the `mu` head; the
 probabilistic one adds a `log_std` head (clamped to [-20, 2]) and samples c = mu + σ·ε while training.
+With `squash`, mu = tanh(head): InfoNCE alone lets the context norm grow without bound (measured on
+PointGoal: |c| ≈ 0.14 at initialisation, ≈ 16 after the first 5000-update burst), which shifts the
+inputs of the actor and critics so far that SAC diverges; W can still scale the scores.
 """
 
 from __future__ import annotations
@@ -42,9 +45,10 @@ class ContextEncoder(nn.Module):
     """Maps a sequence of transitions [B, T, |s|+|a|+1] to a context for every prefix, [B, T, d]."""
 
     def __init__(self, transition_dim: int, context_dim: int, hidden: int = 128,
-                 probabilistic: bool = False) -> None:
+                 probabilistic: bool = False, squash: bool = False) -> None:
         super().__init__()
         self.transition_dim, self.context_dim, self.probabilistic = transition_dim, context_dim, probabilistic
+        self.squash = squash
         self.input = nn.Linear(transition_dim, hidden)
         self.lstm = nn.LSTM(hidden, hidden, num_layers=1, batch_first=True)
         self.output = nn.Linear(hidden, hidden)
@@ -69,4 +73,5 @@ class ContextEncoder(nn.Module):
         log_std = None
         if self.log_std is not None:
             log_std = self.log_std(z).clamp(LOG_STD_MIN, LOG_STD_MAX)
-        return ContextDistribution(self.mu(z), log_std)
+        mu = self.mu(z)
+        return ContextDistribution(torch.tanh(mu) if self.squash else mu, log_std)

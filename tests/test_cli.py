@@ -1,0 +1,79 @@
+import json
+import subprocess
+import sys
+
+import pytest
+
+from lcsac.cli import main
+from lcsac.config import Config
+
+TINY_SET = ["--set", "hidden_sizes=[16, 16]", "--set", "encoder_hidden=8", "--set", "update_start=100",
+            "--set", "context_update_every=100", "--set", "eval_episodes=2", "--set", "batch_size=16",
+            "--set", "context_batch_size=8", "--set", "buffer_size=1000"]
+
+
+@pytest.mark.parametrize("args, names", [
+    (["--set", "lrr=0.1"], "lrr"),
+    (["--set", "lr=-1"], "lr"),
+    (["--set", "gamma=1.5"], "gamma"),
+    (["--set", "window=abc"], "window"),
+    (["--set", "context_type=fuzzy"], "context_type"),
+    (["--set", "freeze_encoder=maybe"], "freeze_encoder"),
+    (["--algo", "ppo"], "algo"),
+    (["--steps", "0"], "steps"),
+    (["--set", "novalue"], "key=value"),
+])
+def test_bad_input_is_one_line_exit_2_and_writes_nothing(args, names, tmp_path, capsys):
+    out = tmp_path / "run"
+    code = main(["train", "--out", str(out), *args])
+    err = capsys.readouterr().err
+    assert code == 2
+    assert err.count("\n") == 1 and names in err and "error" in err
+    assert not out.exists()
+
+
+def test_unknown_key_suggests_close_names(capsys):
+    assert main(["train", "--set", "windw=5"]) == 2
+    assert "did you mean window" in capsys.readouterr().err
+
+
+def test_unknown_argument_is_one_line(capsys):
+    with pytest.raises(SystemExit) as e:
+        main(["train", "--bogus"])
+    assert e.value.code == 2 and capsys.readouterr().err.count("\n") == 1
+
+
+def test_help_lists_every_config_field_with_its_default(capsys):
+    with pytest.raises(SystemExit):
+        main(["train", "--help"])
+    text = capsys.readouterr().out
+    for name, value in Config().to_dict().items():
+        assert f"{name}" in text and repr(value) in text, name
+
+
+def test_existing_run_is_refused_without_force(tmp_path, capsys):
+    out = tmp_path / "run"
+    out.mkdir()
+    (out / "config.yaml").write_text("algo: sac\n")
+    assert main(["train", "--out", str(out), "--steps", "10"]) == 2
+    assert "--force" in capsys.readouterr().err
+    assert (out / "config.yaml").read_text() == "algo: sac\n"
+
+
+def test_train_then_eval_through_the_console_script(tmp_path):
+    out = tmp_path / "run"
+    cmd = [sys.executable, "-m", "lcsac.cli"]
+    train = subprocess.run([*cmd, "train", "--algo", "lcsac", "--steps", "300", "--seed", "3", "--out", str(out),
+                            *TINY_SET], capture_output=True, text=True, check=True)
+    final = json.loads(train.stdout.strip().splitlines()[-1])
+    assert final["step"] == 300 and final["algo"] == "lcsac"
+    assert train.stderr == ""  # no progress bar when not on a terminal
+    result = subprocess.run([*cmd, "eval", str(out), "--episodes", "3"], capture_output=True, text=True,
+                            check=True)
+    row = json.loads(result.stdout)
+    assert set(row) == {"return_mean", "return_std", "success_mean"} and row["success_mean"] is None
+    assert -100 < row["return_mean"] < 0
+    # config.yaml is enough to rerun: the same config reproduces the same final evaluation
+    again = subprocess.run([*cmd, "train", "--config", str(out / "config.yaml"), "--out", str(tmp_path / "b")],
+                           capture_output=True, text=True, check=True)
+    assert json.loads(again.stdout.strip().splitlines()[-1])["return_mean"] == final["return_mean"]

@@ -1,0 +1,69 @@
+import math
+
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from lcsac.config import Config, ConfigError
+
+
+def test_defaults_are_the_papers():
+    c = Config()
+    assert (c.lr, c.gamma, c.tau, c.alpha, c.batch_size, c.buffer_size) == (3e-4, 0.99, 0.005, 0.2, 128, 10**6)
+    assert (c.update_start, c.rl_update_every, c.context_update_every) == (2000, 50, 5000)
+    assert (c.context_dim, c.window, c.encoder_hidden, c.hidden_sizes) == (5, 20, 128, [256, 256])
+    assert (c.context_type, c.context_mode, c.positive, c.anchors, c.horizon) == (
+        "deterministic", "window", "sar", "last", 1)
+    assert (c.beta_critic, c.beta_kl, c.freeze_encoder, c.eval_every, c.eval_episodes) == (0, 0, False, 10_000, 10)
+
+
+def test_values_are_coerced_as_users_expect():
+    c = Config.from_dict({"buffer_size": 1e5, "lr": "1e-3", "hidden_sizes": 64})
+    assert c.buffer_size == 100_000 and isinstance(c.buffer_size, int)
+    assert c.lr == 1e-3 and c.hidden_sizes == [64]
+    assert Config.parse_assignment("hidden_sizes=[64, 32]") == ("hidden_sizes", [64, 32])
+
+
+@pytest.mark.parametrize("values, key", [
+    ({"batch_size": True}, "batch_size"), ({"tau": 0}, "tau"), ({"gamma": 0}, "gamma"),
+    ({"context_batch_size": 1}, "context_batch_size"), ({"buffer_size": 10}, "buffer_size"),
+    ({"hidden_sizes": [0]}, "hidden_sizes"), ({"device": "gpu"}, "device"), ({"lr": math.nan}, "lr"),
+    ({"beta_kl": 0.2}, "beta_kl"),  # needs a probabilistic context
+    ({"autotune_alpha": True, "alpha": 0}, "alpha"),
+])
+def test_invalid_values_name_the_field(values, key):
+    with pytest.raises(ConfigError, match=key):
+        Config.from_dict(values)
+
+
+def test_all_errors_are_reported_together():
+    with pytest.raises(ConfigError) as e:
+        Config.from_dict({"lr": 0, "window": 0})
+    assert "lr=" in str(e.value) and "window=" in str(e.value)
+
+
+valid_configs = st.fixed_dictionaries({}, optional={
+    "lr": st.floats(1e-6, 1.0), "gamma": st.floats(0.01, 1.0), "tau": st.floats(1e-4, 1.0),
+    "window": st.integers(1, 200), "context_dim": st.integers(1, 32), "horizon": st.integers(1, 5),
+    "context_type": st.sampled_from(["deterministic", "probabilistic"]),
+    "anchors": st.sampled_from(["last", "all"]), "positive": st.sampled_from(["sar", "s"]),
+    "hidden_sizes": st.lists(st.integers(1, 512), min_size=1, max_size=4),
+    "freeze_encoder": st.booleans(), "rl_updates_per_step": st.floats(0.01, 4.0),
+})
+
+
+@settings(max_examples=60, deadline=None)
+@given(valid_configs)
+def test_valid_configs_round_trip_through_yaml(tmp_path_factory, values):
+    config = Config.from_dict(values)
+    path = tmp_path_factory.mktemp("cfg") / "config.yaml"
+    config.to_yaml(path)
+    assert Config.from_yaml(path) == config
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.sampled_from(["lr", "gamma", "tau", "window", "batch_size", "horizon", "eval_every"]),
+       st.one_of(st.floats(-10, 0), st.just("x"), st.none(), st.just([1])))
+def test_invalid_values_are_rejected_with_the_field_name(key, value):
+    with pytest.raises(ConfigError, match=key):
+        Config.from_dict({key: value})

@@ -1,0 +1,60 @@
+import csv
+
+import numpy as np
+import torch
+
+from lcsac import LCSAC
+
+
+def eval_rows(path):
+    with open(path) as f:
+        return [{k: v for k, v in row.items() if k != "wall_s"} for row in csv.DictReader(f)]
+
+
+def test_same_seed_gives_the_same_run_and_another_seed_does_not(tiny, tmp_path):
+    cfg = tiny(steps=700, eval_every=350)
+    for name, seed in (("a", 0), ("b", 0), ("c", 1)):
+        LCSAC(cfg.replace(seed=seed)).learn(out=tmp_path / name)
+    a, b, c = (eval_rows(tmp_path / n / "eval.csv") for n in "abc")
+    assert len(a) == 3 and a == b
+    assert a != c
+    pa = torch.load(tmp_path / "a" / "checkpoint" / "agent.pt", weights_only=True)
+    pb = torch.load(tmp_path / "b" / "checkpoint" / "agent.pt", weights_only=True)
+    for key in ("sac", "encoder", "infonce"):
+        for name, value in pa[key].items():
+            assert torch.equal(value, pb[key][name]), (key, name)
+
+
+def test_a_short_run_improves_on_the_untrained_policy(tiny):
+    model = LCSAC(tiny(steps=3000, update_start=500, context_update_every=500, context_updates_per_step=0.2,
+                       eval_every=3000, eval_episodes=10, hidden_sizes=[64, 64]))
+    rows = model.learn()
+    first, last = rows[0]["return_mean"], rows[-1]["return_mean"]
+    assert [r["step"] for r in rows] == [0, 3000]
+    assert last > first + 5.0, (first, last)
+
+
+def test_run_directory_contents(tiny, tmp_path):
+    LCSAC(tiny(steps=400, context_type="probabilistic", beta_kl=0.1)).learn(out=tmp_path / "run")
+    run = tmp_path / "run"
+    assert (run / "config.yaml").exists() and (run / "checkpoint" / "agent.pt").exists()
+    assert any((run / "tb").iterdir())
+    with open(run / "eval.csv") as f:
+        header = f.readline().strip()
+    assert header == "step,return_mean,return_std,success_mean,wall_s"
+    with open(run / "train.csv") as f:
+        rows = list(csv.DictReader(f))
+    for column in ("loss_q", "loss_pi", "alpha", "loss_infonce", "infonce_acc", "loss_kl"):
+        assert column in rows[0]
+    assert [int(r["step"]) for r in rows] == [100, 200, 300, 400]
+    assert rows[-1]["loss_infonce"] != "" and np.isfinite(float(rows[-1]["loss_q"]))
+    eval_ = eval_rows(run / "eval.csv")
+    assert [int(r["step"]) for r in eval_] == [0, 400] and eval_[0]["success_mean"] == ""
+
+
+def test_freeze_encoder_never_changes_the_encoder(tiny):
+    model = LCSAC(tiny(steps=500, freeze_encoder=True))
+    before = {k: v.clone() for k, v in model.agent.encoder.state_dict().items()}
+    model.learn()
+    for k, v in model.agent.encoder.state_dict().items():
+        assert torch.equal(v, before[k])
