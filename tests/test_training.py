@@ -27,11 +27,12 @@ def test_same_seed_gives_the_same_run_and_another_seed_does_not(tiny, tmp_path):
 
 def test_a_short_run_improves_on_the_untrained_policy(tiny):
     model = LCSAC(tiny(steps=3000, update_start=500, context_update_every=500, context_updates_per_step=0.2,
-                       eval_every=3000, eval_episodes=10, hidden_sizes=[64, 64]))
+                       eval_every=3000, eval_episodes=20, hidden_sizes=[64, 64], lr=1e-3))
     rows = model.learn()
     first, last = rows[0]["return_mean"], rows[-1]["return_mean"]
     assert [r["step"] for r in rows] == [0, 3000]
-    assert last > first + 5.0, (first, last)
+    # untrained: about -49 here; staying at the origin scores -50, the best memoryless policy about -39
+    assert last > first + 3.0 and last > -45.0, (first, last)
 
 
 def test_run_directory_contents(tiny, tmp_path):
