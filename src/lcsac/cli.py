@@ -69,7 +69,7 @@ def _train(args: argparse.Namespace) -> int:
     model = LCSAC(config)
     rows = model.learn(out=args.out, progress=False if args.quiet else None)
     final = rows[-1]
-    print(json.dumps({"algo": config.algo, "env": config.env, "steps": model.step, **final}))
+    print(json.dumps({"algo": config.algo, "env": config.env, "seed": config.seed, **final}))
     return 0
 
 
