@@ -21,8 +21,8 @@ def test_same_seed_gives_the_same_run_and_another_seed_does_not(tiny, tmp_path):
     pa = torch.load(tmp_path / "a" / "checkpoint" / "agent.pt", weights_only=True)
     pb = torch.load(tmp_path / "b" / "checkpoint" / "agent.pt", weights_only=True)
     for key in ("sac", "encoder", "infonce"):
-        for name, value in pa[key].items():
-            assert torch.equal(value, pb[key][name]), (key, name)
+        for name, value in pa["agent"][key].items():
+            assert torch.equal(value, pb["agent"][key][name]), (key, name)
 
 
 def test_a_short_run_improves_on_the_untrained_policy(tiny):

@@ -136,6 +136,14 @@ class Agent:
         return stats
 
     # ------------------------------------------------------------------ checkpoints
+    def nbytes(self) -> int:
+        """About the size of a checkpoint: parameters (with Adam's two moments) and both buffers."""
+        params = sum(p.numel() * p.element_size() for m in self.modules().values()
+                     if isinstance(m, torch.nn.Module) for p in m.parameters())
+        buffers = [self.rl_buffer, self.context_buffer] if self.config.save_buffers else []
+        arrays = sum(getattr(b, name).nbytes for b in buffers if b is not None for name in b.ARRAYS)
+        return 3 * params + arrays
+
     def modules(self) -> dict[str, torch.nn.Module | torch.optim.Optimizer]:
         parts: dict = {"sac": self.sac, "q_optimizer": self.sac.q_optimizer,
                        "pi_optimizer": self.sac.pi_optimizer}

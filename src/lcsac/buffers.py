@@ -33,6 +33,22 @@ class _Ring:
         newest = self.total - 1
         return newest - ((newest - slots) % self.capacity)
 
+    ARRAYS: tuple[str, ...] = ()
+
+    def state_dict(self) -> dict[str, np.ndarray]:
+        """The filled part of every array plus the counters, for a checkpoint."""
+        state = {name: getattr(self, name)[: len(self)] for name in self.ARRAYS}
+        state["total"] = np.array(self.total)
+        return state
+
+    def load_state_dict(self, state: dict[str, np.ndarray]) -> None:
+        self.total = int(state["total"])
+        for name in self.ARRAYS:
+            target, value = getattr(self, name), state[name]
+            if value.shape[1:] != target.shape[1:] or len(value) != len(self):
+                raise ValueError(f"buffer array {name}: checkpoint shape {value.shape} does not fit {target.shape}")
+            target[: len(value)] = value
+
     def sample_slots(self, n: int, rng: np.random.Generator) -> np.ndarray:
         if len(self) == 0:
             raise ValueError("cannot sample from an empty buffer")
@@ -63,6 +79,8 @@ class WindowBatch:
 class ContextBuffer(_Ring):
     """D_c: transitions with episode boundaries, sampled as windows for the context encoder."""
 
+    ARRAYS = ("transition", "next_obs", "terminated", "truncated", "offset")
+
     def __init__(self, capacity: int, obs_dim: int, act_dim: int) -> None:
         super().__init__(capacity)
         self.obs_dim, self.act_dim = obs_dim, act_dim
@@ -83,9 +101,12 @@ class ContextBuffer(_Ring):
         self.offset[slot] = self._next_offset
         self._next_offset = 0 if (terminated or truncated) else self._next_offset + 1
 
-    def end_episode(self) -> None:
-        """Start a new episode at the next `add` (for an episode cut short without a done flag)."""
-        self._next_offset = 0
+    def state_dict(self) -> dict[str, np.ndarray]:
+        return {**super().state_dict(), "next_offset": np.array(self._next_offset)}
+
+    def load_state_dict(self, state: dict[str, np.ndarray]) -> None:
+        super().load_state_dict(state)
+        self._next_offset = int(state["next_offset"])
 
     def windows(self, slots: np.ndarray, window: int, horizon: int = 1, mode: str = "window"
                 ) -> WindowBatch:
@@ -155,6 +176,8 @@ class RLBatch:
 
 class RLBuffer(_Ring):
     """D_rl: (c, s, a, r, c', s', terminated); contexts as stored when the step was taken."""
+
+    ARRAYS = ("context", "obs", "act", "rew", "next_context", "next_obs", "terminated")
 
     def __init__(self, capacity: int, obs_dim: int, act_dim: int, context_dim: int) -> None:
         super().__init__(capacity)

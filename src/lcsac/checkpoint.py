@@ -1,42 +1,125 @@
-"""Checkpoints that load without executing code: tensors via `torch.load(weights_only=True)`, metadata
-in JSON. Files are written to a temporary name and renamed, so a crash never leaves a half-written one."""
+"""Checkpoints that resume a run exactly and load without executing code.
+
+A checkpoint is a directory: `agent.pt` (tensors and plain containers only, read with
+`torch.load(weights_only=True)`), `buffers.npz` (read with `allow_pickle=False`) and `meta.json`
+(step, counters, every RNG state, the config). It is written whole into `NAME.tmp/`, each file fsynced,
+then swapped in by renames; the previous checkpoint is kept as `NAME.old/` until the swap is done, so a
+kill at any moment leaves one complete checkpoint that `load` finds.
+"""
 
 from __future__ import annotations
 
 import json
 import os
+import shutil
 from pathlib import Path
+from typing import Any
 
+import numpy as np
 import torch
 
-FORMAT_VERSION = 1
+FORMAT_VERSION = 2
 
 
-def _atomic_write(path: Path, write) -> None:
-    tmp = path.with_name(path.name + ".tmp")
-    with tmp.open("wb") as handle:
+class CheckpointError(ValueError):
+    """A checkpoint that is missing, unreadable, unsafe or from an incompatible run."""
+
+
+def _fsync_write(path: Path, write) -> None:
+    with path.open("wb") as handle:
         write(handle)
         handle.flush()
         os.fsync(handle.fileno())
-    os.replace(tmp, path)
 
 
-def save(directory: Path, state: dict, meta: dict) -> None:
-    directory.mkdir(parents=True, exist_ok=True)
-    _atomic_write(directory / "agent.pt", lambda h: torch.save(state, h))
+def save(directory: Path, state: dict, meta: dict, arrays: dict[str, np.ndarray] | None = None) -> None:
+    """Write a complete checkpoint to `directory`, atomically replacing any previous one."""
+    tmp, old = directory.with_name(directory.name + ".tmp"), directory.with_name(directory.name + ".old")
+    shutil.rmtree(tmp, ignore_errors=True)
+    tmp.mkdir(parents=True)
+    _fsync_write(tmp / "agent.pt", lambda h: torch.save(state, h))
+    if arrays is not None:
+        _fsync_write(tmp / "buffers.npz", lambda h: np.savez(h, **arrays))
     meta = {"format_version": FORMAT_VERSION, **meta}
-    _atomic_write(directory / "meta.json", lambda h: h.write(json.dumps(meta, indent=2).encode()))
+    _fsync_write(tmp / "meta.json", lambda h: h.write(json.dumps(meta).encode()))
+    _fsync_dir(tmp)
+    if directory.exists():
+        shutil.rmtree(old, ignore_errors=True)
+        os.replace(directory, old)
+    os.replace(tmp, directory)
+    _fsync_dir(directory.parent)
+    shutil.rmtree(old, ignore_errors=True)
 
 
-def load(directory: Path, device: str = "cpu") -> tuple[dict, dict]:
-    """(state, meta); refuses a checkpoint of another format, and never unpickles arbitrary objects."""
-    meta = json.loads((directory / "meta.json").read_text())
-    if meta.get("format_version") != FORMAT_VERSION:
-        raise ValueError(f"{directory}: checkpoint format {meta.get('format_version')} is not "
-                         f"{FORMAT_VERSION}, the one this lcsac reads")
+def _fsync_dir(path: Path) -> None:
+    fd = os.open(path, os.O_RDONLY)
     try:
-        state = torch.load(directory / "agent.pt", map_location=device, weights_only=True)
-    except Exception as e:  # torch raises UnpicklingError for anything but tensors and containers
-        raise ValueError(f"{directory / 'agent.pt'}: refused to load ({type(e).__name__}): not a plain "
-                         "tensor checkpoint") from None
-    return state, meta
+        os.fsync(fd)
+    finally:
+        os.close(fd)
+
+
+def find(directory: Path) -> Path | None:
+    """The complete checkpoint at `directory`, or the previous one if a save was cut short."""
+    for candidate in (directory, directory.with_name(directory.name + ".old")):
+        if (candidate / "meta.json").exists():
+            return candidate
+    return None
+
+
+def load(directory: Path, device: str = "cpu", with_arrays: bool = True
+         ) -> tuple[dict, dict, dict[str, np.ndarray] | None]:
+    """(state, meta, arrays). Never unpickles arbitrary objects; refuses other formats clearly."""
+    found = find(directory)
+    if found is None:
+        raise CheckpointError(f"{directory}: no checkpoint there")
+    try:
+        meta = json.loads((found / "meta.json").read_text())
+    except (UnicodeDecodeError, json.JSONDecodeError):
+        raise CheckpointError(f"{found / 'meta.json'}: not a JSON checkpoint description; refused") from None
+    if not isinstance(meta, dict) or meta.get("format_version") != FORMAT_VERSION:
+        version = meta.get("format_version") if isinstance(meta, dict) else None
+        raise CheckpointError(f"{found}: checkpoint format {version} (written by lcsac "
+                              f"{meta.get('lcsac_version') if isinstance(meta, dict) else '?'}) is not "
+                              f"format {FORMAT_VERSION}, the one this lcsac reads")
+    try:
+        state = torch.load(found / "agent.pt", map_location=device, weights_only=True)
+    except Exception as e:  # UnpicklingError for anything but tensors and plain containers
+        raise CheckpointError(f"{found / 'agent.pt'}: refused to load ({type(e).__name__}): "
+                              "not a plain tensor checkpoint") from None
+    arrays = None
+    if with_arrays and (found / "buffers.npz").exists():
+        try:
+            with np.load(found / "buffers.npz", allow_pickle=False) as npz:
+                arrays = {key: npz[key] for key in npz.files}
+        except Exception as e:  # ValueError for pickled object arrays or a pickle in disguise
+            raise CheckpointError(f"{found / 'buffers.npz'}: refused to load ({type(e).__name__}): "
+                                  "not a plain array file") from None
+    return state, meta, arrays
+
+
+# ---------------------------------------------------------------------- RNG states as JSON
+def generator_state(rng: np.random.Generator) -> dict[str, Any]:
+    return rng.bit_generator.state
+
+
+def set_generator_state(rng: np.random.Generator, state: dict[str, Any]) -> None:
+    rng.bit_generator.state = state
+
+
+def global_rng_state() -> dict[str, Any]:
+    import random
+
+    version, internal, gauss = random.getstate()
+    name, keys, pos, has_gauss, cached = np.random.get_state()
+    return {"python": [version, list(internal), gauss],
+            "numpy": [name, keys.tolist(), int(pos), int(has_gauss), float(cached)]}
+
+
+def set_global_rng_state(state: dict[str, Any]) -> None:
+    import random
+
+    version, internal, gauss = state["python"]
+    random.setstate((version, tuple(internal), gauss))
+    name, keys, pos, has_gauss, cached = state["numpy"]
+    np.random.set_state((name, np.asarray(keys, dtype=np.uint32), pos, has_gauss, cached))

@@ -8,11 +8,14 @@ from __future__ import annotations
 
 import argparse
 import json
+import shutil
 import sys
 from pathlib import Path
 
+from lcsac.checkpoint import CheckpointError
 from lcsac.config import Config, ConfigError, describe_fields
 from lcsac.envs import EnvError
+from lcsac.trainer import LCSAC, TrainingError
 
 
 class _Parser(argparse.ArgumentParser):
@@ -40,6 +43,8 @@ def build_parser() -> argparse.ArgumentParser:
     train.add_argument("--config", type=Path, help="YAML file of config fields")
     train.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                        help="override one config field; repeatable")
+    train.add_argument("--resume", type=Path, metavar="DIR",
+                       help="continue the run in DIR from its checkpoint (--steps may extend it)")
     train.add_argument("--force", action="store_true", help="overwrite an existing run in --out")
     train.add_argument("--quiet", action="store_true", help="no progress bar")
 
@@ -60,29 +65,62 @@ def config_from_args(args: argparse.Namespace) -> Config:
     return Config.from_dict(values, base=config)
 
 
-def _train(args: argparse.Namespace) -> int:
-    from lcsac.trainer import LCSAC
+RUN_FILES = ("config.yaml", "eval.csv", "train.csv", "tb", "checkpoint", "checkpoint.old", "checkpoint.tmp")
 
-    config = config_from_args(args)
-    if args.out is not None:
-        _check_out(args.out, args.force)
-    model = LCSAC(config)
-    rows = model.learn(out=args.out, progress=False if args.quiet else None)
-    final = rows[-1]
-    print(json.dumps({"algo": config.algo, "env": config.env, "seed": config.seed, **final}))
+
+def _train(args: argparse.Namespace) -> int:
+    if args.resume is not None:
+        if args.out is not None and args.out.resolve() != args.resume.resolve():
+            raise ConfigError("--resume DIR continues the run in DIR; leave out --out (or give the same DIR)")
+        if args.config or args.algo or args.env or args.seed:
+            raise ConfigError("--resume takes the run's own config.yaml; only --steps, --device and "
+                              "--set threads=N may change")
+        changes = dict(Config.parse_assignment(text) for text in args.set)
+        if args.steps is not None:
+            changes["steps"] = Config.parse_assignment(f"steps={args.steps}")[1]
+        model = LCSAC.load(args.resume, device=args.device, resume=True, **changes)
+        out = args.resume
+    else:
+        config = config_from_args(args)
+        model = LCSAC(config)
+        out = args.out
+        if out is not None:
+            _prepare_out(out, args.force, model.agent.nbytes())
+    rows = model.learn(out=out, progress=False if args.quiet else None)
+    cfg = model.config
+    print(json.dumps({"algo": cfg.algo, "env": cfg.env, "seed": cfg.seed, **rows[-1]}))
+    if model.interrupted:
+        print(f"lcsac: stopped at step {model.step} with a checkpoint; continue with: "
+              f"lcsac train --resume {out}", file=sys.stderr)
+        return 130
     return 0
 
 
-def _check_out(out: Path, force: bool) -> None:
-    if (out / "config.yaml").exists() and not force:
-        raise ConfigError(f"--out {out}: a run is already there; use --force to overwrite it")
+def _prepare_out(out: Path, force: bool, checkpoint_bytes: int) -> None:
+    """Refuse to overwrite a run without --force; report an unwritable or full location now."""
     if out.exists() and not out.is_dir():
         raise ConfigError(f"--out {out}: exists and is not a directory")
+    if (out / "config.yaml").exists() and not force:
+        raise ConfigError(f"--out {out}: a run is already there; use --resume {out} to continue it "
+                          "or --force to overwrite it")
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        probe = out / ".lcsac-write-test"
+        probe.write_bytes(b"ok")
+        probe.unlink()
+    except OSError as e:
+        raise ConfigError(f"--out {out}: cannot write there ({e.strerror or e})") from None
+    free = shutil.disk_usage(out).free
+    if free < 2 * checkpoint_bytes:  # the new checkpoint is written before the old one goes
+        raise ConfigError(f"--out {out}: {free / 2**20:.0f} MiB free, checkpoints need about "
+                          f"{2 * checkpoint_bytes / 2**20:.0f} MiB (or --set save_buffers=false)")
+    if force:
+        for name in RUN_FILES:
+            path = out / name
+            shutil.rmtree(path) if path.is_dir() else path.unlink(missing_ok=True)
 
 
 def _eval(args: argparse.Namespace) -> int:
-    from lcsac.trainer import LCSAC
-
     if not (args.run_dir / "config.yaml").exists():
         raise ConfigError(f"{args.run_dir}: not a run directory (no config.yaml)")
     if args.episodes is not None and args.episodes < 1:
@@ -96,9 +134,12 @@ def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
         return {"train": _train, "eval": _eval}[args.command](args)
-    except (ConfigError, EnvError) as e:
+    except (ConfigError, EnvError, CheckpointError) as e:
         print(f"lcsac: error: {e}", file=sys.stderr)
         return 2
+    except TrainingError as e:
+        print(f"lcsac: error: {e} (the last checkpoint is kept)", file=sys.stderr)
+        return 1
     except KeyboardInterrupt:
         print("lcsac: interrupted", file=sys.stderr)
         return 130

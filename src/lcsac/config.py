@@ -86,6 +86,9 @@ class Config:
     max_episode_steps: int = _opt(0, "truncate episodes after this many steps (0: the env's own limit)",
                                   low=0)
     log_every: int = _opt(1000, "write a train.csv row every this many env steps", low=1)
+    checkpoint_every: int = _opt(50_000, "checkpoint at the first episode end after every this many steps",
+                                 low=1)
+    save_buffers: bool = _opt(True, "include both replay buffers in checkpoints (needed for an exact resume)")
 
     def __post_init__(self) -> None:
         self.validate()

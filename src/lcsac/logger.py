@@ -3,38 +3,53 @@
 from __future__ import annotations
 
 import csv
+import os
 from pathlib import Path
 
 EVAL_COLUMNS = ["step", "return_mean", "return_std", "success_mean", "wall_s"]
 
 
 class RunLogger:
-    """Appends rows to the run's CSV files (flushed at once, so a crash loses nothing written)."""
+    """Appends rows to the run's CSV files (flushed at once, so a crash loses nothing written).
 
-    def __init__(self, out: Path, train_columns: list[str]) -> None:
+    `keep_rows=(eval_rows, train_rows)` resumes: each file is cut back to that many data rows (the rows
+    a checkpoint knows about) and continued, so no row is duplicated or missing.
+    """
+
+    def __init__(self, out: Path, train_columns: list[str], keep_rows: tuple[int, int] | None = None) -> None:
         from tensorboardX import SummaryWriter  # imported here: only runs with an output directory log
 
         self.train_columns = ["step", *train_columns]
-        self._eval = self._open(out / "eval.csv", EVAL_COLUMNS)
-        self._train = self._open(out / "train.csv", self.train_columns)
+        keep_eval, keep_train = keep_rows if keep_rows is not None else (None, None)
+        self._eval = self._open(out / "eval.csv", EVAL_COLUMNS, keep_eval)
+        self._train = self._open(out / "train.csv", self.train_columns, keep_train)
+        self.rows = list(keep_rows) if keep_rows is not None else [0, 0]
         self.tb = SummaryWriter(logdir=str(out / "tb"))
 
     @staticmethod
-    def _open(path: Path, columns: list[str]):
-        handle = path.open("w", newline="")
-        writer = csv.writer(handle)
-        writer.writerow(columns)
+    def _open(path: Path, columns: list[str], keep: int | None):
+        if keep is None or not path.exists():
+            handle = path.open("w", newline="")
+            csv.writer(handle).writerow(columns)
+        else:
+            lines = path.read_bytes().splitlines(keepends=True)
+            if lines[:1] != [(",".join(columns) + "\r\n").encode()] or len(lines) - 1 < keep:
+                raise ValueError(f"{path}: does not hold the {keep} rows the checkpoint expects")
+            os.truncate(path, sum(len(line) for line in lines[: keep + 1]))
+            handle = path.open("a", newline="")
         handle.flush()
-        return handle, writer
+        return handle, csv.writer(handle)
 
     def eval_row(self, row: dict) -> None:
         self._write(self._eval, [row.get(c) for c in EVAL_COLUMNS])
+        self.rows[0] += 1
         for key in ("return_mean", "return_std", "success_mean"):
             if row.get(key) is not None:
                 self.tb.add_scalar(f"eval/{key}", row[key], row["step"])
 
     def train_row(self, step: int, stats: dict[str, float]) -> None:
         self._write(self._train, [step, *[stats.get(c) for c in self.train_columns[1:]]])
+        self.rows[1] += 1
         for key, value in stats.items():
             if value is not None:
                 self.tb.add_scalar(f"train/{key}", value, step)
