@@ -190,11 +190,13 @@ class LCSAC:
         if not np.isfinite(value).all():
             raise TrainingError(f"step {self.step}: non-finite {quantity} {np.asarray(value).tolist()!r}")
 
-    def _call_env(self, fn):
+    def _call_env(self, fn, during: str = ""):
         try:
             return fn()
+        except (TrainingError, KeyboardInterrupt):
+            raise
         except Exception as e:
-            raise TrainingError(f"environment {self.config.env} raised at step {self.step}: "
+            raise TrainingError(f"environment {self.config.env} raised at step {self.step}{during}: "
                                 f"{type(e).__name__}: {e}") from e
 
     # ------------------------------------------------------------------ evaluation and logs
@@ -202,7 +204,8 @@ class LCSAC:
         return self._wall_offset + time.perf_counter() - self._start
 
     def _evaluate(self, logger: RunLogger | None, bar: tqdm) -> None:
-        row = {"step": self.step, **self.evaluate(), "wall_s": round(self._wall(), 3)}
+        result = self._call_env(self.evaluate, during=" (evaluation)")
+        row = {"step": self.step, **result, "wall_s": round(self._wall(), 3)}
         self.eval_history.append(row)
         bar.set_postfix(eval_return=f"{row['return_mean']:.2f}", refresh=False)
         if logger:
