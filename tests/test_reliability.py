@@ -202,3 +202,22 @@ def test_unwritable_or_full_output_is_reported_before_training(tmp_path, capsys,
     monkeypatch.setattr(shutil, "disk_usage", lambda path: usage(10**9, 10**9, 1000))
     assert main(["train", "--out", str(tmp_path / "full"), "--steps", "10"]) == 2
     assert "MiB free" in capsys.readouterr().err
+
+
+def test_ctrl_c_saves_a_checkpoint_at_the_episode_end_and_the_run_resumes(tmp_path):
+    run = tmp_path / "run"
+    args = [*CLI, "train", "--algo", "sac", "--steps", "20000", "--out", str(run), *SMALL]
+    proc = subprocess.Popen(args, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    deadline = time.time() + 120
+    while time.time() < deadline and len(read_rows(run / "train.csv") if (run / "train.csv").exists() else []) < 3:
+        time.sleep(0.05)
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode == 130, err
+    assert f"lcsac train --resume {run}" in err
+    meta = checkpoint.load(run / "checkpoint", with_arrays=False)[1]
+    assert 300 <= meta["step"] < 20000 and meta["step"] % 50 == 0 and not meta["mid_episode"]
+    resumed = subprocess.run([*CLI, "train", "--resume", str(run), "--steps", str(meta["step"] + 100)],
+                             capture_output=True, text=True)
+    assert resumed.returncode == 0, resumed.stderr
+    assert int(read_rows(run / "eval.csv")[-1]["step"]) == meta["step"] + 100
