@@ -221,3 +221,15 @@ def test_ctrl_c_saves_a_checkpoint_at_the_episode_end_and_the_run_resumes(tmp_pa
                              capture_output=True, text=True)
     assert resumed.returncode == 0, resumed.stderr
     assert int(read_rows(run / "eval.csv")[-1]["step"]) == meta["step"] + 100
+
+
+def test_a_checkpoint_of_another_format_is_refused_saying_so(tiny, tmp_path):
+    LCSAC(tiny(steps=100)).learn(out=tmp_path / "run")
+    meta_path = tmp_path / "run" / "checkpoint" / "meta.json"
+    import json
+
+    meta = json.loads(meta_path.read_text())
+    meta.update(format_version=1, lcsac_version="0.0.1")
+    meta_path.write_text(json.dumps(meta))
+    with pytest.raises(CheckpointError, match=r"format 1 \(written by lcsac 0.0.1\) is not format 2"):
+        LCSAC.load(tmp_path / "run")
