@@ -14,7 +14,7 @@ from pathlib import Path
 
 from lcsac.checkpoint import CheckpointError
 from lcsac.config import Config, ConfigError, describe_fields
-from lcsac.envs import EnvError
+from lcsac.envs import EnvError, describe
 from lcsac.trainer import LCSAC, TrainingError
 
 
@@ -35,7 +35,7 @@ def build_parser() -> argparse.ArgumentParser:
                            epilog="config fields (set with --set key=value or in --config FILE.yaml):\n"
                                   + describe_fields())
     train.add_argument("--algo", help="lcsac or sac (default: lcsac)")
-    train.add_argument("--env", help="Gymnasium environment id (default: lcsac/PointGoal-v0)")
+    train.add_argument("--env", help="environment id, see 'lcsac envs' (default: lcsac/PointGoal-v0)")
     train.add_argument("--steps", help="environment steps (default: 100000)")
     train.add_argument("--seed", help="random seed (default: 0)")
     train.add_argument("--device", help="cpu, cuda or cuda:N (default: cpu)")
@@ -47,6 +47,8 @@ def build_parser() -> argparse.ArgumentParser:
                        help="continue the run in DIR from its checkpoint (--steps may extend it)")
     train.add_argument("--force", action="store_true", help="overwrite an existing run in --out")
     train.add_argument("--quiet", action="store_true", help="no progress bar")
+
+    sub.add_parser("envs", help="list every environment family with examples and options")
 
     ev = sub.add_parser("eval", help="evaluate a run's final checkpoint; prints one JSON line")
     ev.add_argument("run_dir", type=Path)
@@ -130,10 +132,15 @@ def _eval(args: argparse.Namespace) -> int:
     return 0
 
 
+def _envs(args: argparse.Namespace) -> int:
+    print(describe())
+    return 0
+
+
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
-        return {"train": _train, "eval": _eval}[args.command](args)
+        return {"train": _train, "eval": _eval, "envs": _envs}[args.command](args)
     except (ConfigError, EnvError, CheckpointError) as e:
         print(f"lcsac: error: {e}", file=sys.stderr)
         return 2

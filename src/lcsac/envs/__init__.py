@@ -1,35 +1,193 @@
-"""Environments: the built-in hidden-goal task and one factory for every id `--env` accepts."""
+"""Environments: one factory and one id grammar for every family `--env` accepts.
+
+    FAMILY/NAME?key=value&key=value
+
+    lcsac/PointGoal-v0                      n_goals, episode_steps
+    metaworld/TASK-v3-N, metaworld/TASK-v3  task_seed, test_tasks=train|held_out
+    mujoco/Hopper-v5 (HalfCheetah, Ant, Humanoid, Walker2d)
+    nonstationary/HalfCheetah-v5?params=mass,damping&scale=0.5:2&every=episode   (or every=K)
+    metarl/cheetah-vel-v5?scale=0:3, metarl/cheetah-dir-v5                         every
+
+Any other registered Gymnasium id with Box spaces (`Pendulum-v1`, `HalfCheetah-v5`) works as it is.
+"""
 
 from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from urllib.parse import parse_qsl
 
 import gymnasium as gym
 
 from lcsac.envs.point_goal import PointGoalEnv
 
 POINT_GOAL_ID = "lcsac/PointGoal-v0"
+MUJOCO_TASKS = ("Hopper-v5", "HalfCheetah-v5", "Ant-v5", "Humanoid-v5", "Walker2d-v5")
 
 if POINT_GOAL_ID not in gym.registry:
     gym.register(POINT_GOAL_ID, entry_point="lcsac.envs.point_goal:PointGoalEnv")
 
 
 class EnvError(ValueError):
-    """An environment id that cannot be made; the message says why and what would work."""
+    """An environment id or option that cannot be made; the message says what would work."""
 
 
-def make(env_id: str, max_episode_steps: int = 0) -> gym.Env:
-    """Make `env_id` (any registered Gymnasium id), truncating at `max_episode_steps` when it is > 0."""
+@dataclass(frozen=True)
+class Family:
+    name: str
+    examples: tuple[str, ...]
+    options: dict[str, str]  # option -> what it takes
+    build: Callable[[str, dict[str, str], int], gym.Env]
+
+
+def _int(key: str, value: str, low: int = 0) -> int:
     try:
-        kwargs = {"max_episode_steps": max_episode_steps} if max_episode_steps > 0 else {}
-        env = gym.make(env_id, **kwargs)
-    except gym.error.Error as e:
-        raise EnvError(f"cannot make environment '{env_id}': {e}") from None
-    except ImportError as e:
+        number = int(value)
+    except ValueError:
+        raise EnvError(f"option {key}={value!r}: expected an integer") from None
+    if number < low:
+        raise EnvError(f"option {key}={value!r}: must be >= {low}")
+    return number
+
+
+def _range(key: str, value: str, positive: bool) -> tuple[float, float]:
+    low, sep, high = value.partition(":")
+    try:
+        lo, hi = float(low), float(high)
+    except ValueError:
+        raise EnvError(f"option {key}={value!r}: expected LOW:HIGH, e.g. 0.5:2") from None
+    if not sep or lo > hi or (positive and lo <= 0):
+        raise EnvError(f"option {key}={value!r}: expected LOW:HIGH with {'0 < ' if positive else ''}LOW <= HIGH")
+    return lo, hi
+
+
+def _every(value: str) -> int | None:
+    return None if value == "episode" else _int("every", value, low=1)
+
+
+def _build_point_goal(name: str, opts: dict[str, str], max_steps: int) -> gym.Env:
+    if name != "PointGoal-v0":
+        raise EnvError(f"unknown lcsac environment '{name}'; available: PointGoal-v0")
+    kwargs = {k: _int(k, v, low=1) for k, v in opts.items()}
+    if max_steps:
+        kwargs["episode_steps"] = max_steps
+    return gym.make(POINT_GOAL_ID, **kwargs)
+
+
+def _build_metaworld(name: str, opts: dict[str, str], max_steps: int) -> gym.Env:
+    from lcsac.envs.metaworld_tasks import MetaWorldTasks, task_names
+
+    task, sep, n = name.rpartition("-v3-")
+    if not sep:
+        task, n = name.removesuffix("-v3"), None
+        if task == name:
+            raise EnvError(f"metaworld id '{name}': expected TASK-v3-N or TASK-v3, e.g. push-v3-10")
+    names = task_names()
+    if task not in names:
+        raise EnvError(f"unknown Meta-World task '{task}'; v3 tasks: {', '.join(names)}")
+    n_tasks = _int("N", n, low=1) if n is not None else None
+    test_tasks = opts.get("test_tasks", "train")
+    if test_tasks not in ("train", "held_out"):
+        raise EnvError(f"option test_tasks={test_tasks!r}: allowed values are train, held_out")
+    return MetaWorldTasks(task, n_tasks, task_seed=_int("task_seed", opts.get("task_seed", "0")),
+                          test_tasks=test_tasks, max_episode_steps=max_steps or 500)
+
+
+def _build_mujoco(name: str, opts: dict[str, str], max_steps: int) -> gym.Env:
+    if name not in MUJOCO_TASKS:
+        raise EnvError(f"unknown MuJoCo task '{name}'; available: {', '.join(MUJOCO_TASKS)}")
+    return _gym_make(name, max_steps)
+
+
+def _build_nonstationary(name: str, opts: dict[str, str], max_steps: int) -> gym.Env:
+    from lcsac.envs.dynamics import PARAMS, NonStationaryDynamics
+
+    params = tuple(opts.get("params", ",".join(PARAMS)).split(","))
+    unknown = [p for p in params if p not in PARAMS]
+    if unknown or not params:
+        raise EnvError(f"option params={','.join(params)}: choose from {', '.join(PARAMS)}")
+    low, high = _range("scale", opts.get("scale", "0.5:2"), positive=True)
+    return NonStationaryDynamics(_build_mujoco(name, {}, max_steps), params, low, high,
+                                 _every(opts.get("every", "episode")))
+
+
+def _build_metarl(name: str, opts: dict[str, str], max_steps: int) -> gym.Env:
+    from lcsac.envs.dynamics import CheetahTarget
+
+    kinds = {"cheetah-vel-v5": "vel", "cheetah-dir-v5": "dir"}
+    if name not in kinds:
+        raise EnvError(f"unknown metarl environment '{name}'; available: {', '.join(kinds)}")
+    if "scale" in opts and kinds[name] == "dir":
+        raise EnvError("option scale: only cheetah-vel-v5 takes a velocity range")
+    low, high = _range("scale", opts.get("scale", "0:3"), positive=False)
+    return CheetahTarget(_gym_make("HalfCheetah-v5", max_steps), kinds[name], low, high,
+                         _every(opts.get("every", "episode")))
+
+
+FAMILIES = {f.name: f for f in (
+    Family("lcsac", (POINT_GOAL_ID, "lcsac/PointGoal-v0?n_goals=4"),
+           {"n_goals": "number of hidden goals (10)", "episode_steps": "steps per episode (50)"}, _build_point_goal),
+    Family("metaworld", ("metaworld/push-v3-10", "metaworld/reach-v3-1", "metaworld/pick-place-v3?task_seed=3",
+                         "metaworld/push-v3-10?test_tasks=held_out"),
+           {"task_seed": "seed of the N tasks drawn (0)",
+            "test_tasks": "train (evaluate on the training tasks) or held_out"}, _build_metaworld),
+    Family("mujoco", tuple(f"mujoco/{t}" for t in MUJOCO_TASKS), {}, _build_mujoco),
+    Family("nonstationary", ("nonstationary/HalfCheetah-v5",
+                             "nonstationary/Hopper-v5?params=mass,damping&scale=0.5:2&every=200"),
+           {"params": "comma list of mass, damping, friction, gravity (all)",
+            "scale": "LOW:HIGH range of the log-uniform factors (0.5:2)",
+            "every": "episode, or K to redraw every K steps (episode)"}, _build_nonstationary),
+    Family("metarl", ("metarl/cheetah-vel-v5?scale=0:3", "metarl/cheetah-dir-v5"),
+           {"scale": "LOW:HIGH target velocity range, cheetah-vel only (0:3)",
+            "every": "episode, or K to redraw every K steps (episode)"}, _build_metarl),
+)}
+
+
+def _gym_make(env_id: str, max_steps: int) -> gym.Env:
+    try:
+        return gym.make(env_id, **({"max_episode_steps": max_steps} if max_steps else {}))
+    except gym.error.DependencyNotInstalled as e:
         raise EnvError(f"environment '{env_id}' needs a package that is not installed: {e}") from None
-    if not isinstance(env.action_space, gym.spaces.Box) or not isinstance(env.observation_space,
-                                                                          gym.spaces.Box):
+    except gym.error.Error as e:
+        raise EnvError(f"cannot make environment '{env_id}': {e}; families: {', '.join(FAMILIES)} "
+                       "(see 'lcsac envs'), or any registered Gymnasium id") from None
+
+
+def make(env_id: str, max_episode_steps: int = 0, **options) -> gym.Env:
+    """Make `env_id` in the grammar above; `options` add to (and override) those in the id."""
+    base, _, query = env_id.partition("?")
+    opts = dict(parse_qsl(query, keep_blank_values=True, strict_parsing=False)) if query else {}
+    opts.update({k: str(v) for k, v in options.items()})
+    family, slash, name = base.partition("/")
+    if slash and family in FAMILIES:
+        spec = FAMILIES[family]
+        bad = [k for k in opts if k not in spec.options]
+        if bad:
+            allowed = ", ".join(spec.options) if spec.options else "none"
+            raise EnvError(f"{family}: unknown option '{bad[0]}'; options: {allowed}")
+        try:
+            env = spec.build(name, opts, max_episode_steps)
+        except ImportError as e:
+            raise EnvError(f"environment '{env_id}': {e}") from None
+    elif opts:
+        raise EnvError(f"'{base}' takes no options; families with options: {', '.join(FAMILIES)}")
+    else:
+        env = _gym_make(base, max_episode_steps)
+    if not isinstance(env.action_space, gym.spaces.Box) or not isinstance(env.observation_space, gym.spaces.Box):
         raise EnvError(f"environment '{env_id}': SAC needs Box observation and action spaces, got "
                        f"{env.observation_space} and {env.action_space}")
     return env
 
 
-__all__ = ["POINT_GOAL_ID", "EnvError", "PointGoalEnv", "make"]
+def describe() -> str:
+    """Every family with its examples and options, for `lcsac envs`."""
+    lines = ["Environment ids: FAMILY/NAME?key=value&key=value, or any registered Gymnasium id.", ""]
+    for f in FAMILIES.values():
+        lines.append(f"{f.name}")
+        lines += [f"  {example}" for example in f.examples]
+        lines += [f"    {key}: {what}" for key, what in f.options.items()]
+    lines.append("gymnasium\n  Pendulum-v1\n  HalfCheetah-v5")
+    return "\n".join(lines)
+
+
+__all__ = ["FAMILIES", "POINT_GOAL_ID", "EnvError", "PointGoalEnv", "describe", "make"]

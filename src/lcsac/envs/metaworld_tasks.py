@@ -1,0 +1,95 @@
+"""`metaworld/TASK-v3-N`: N fixed Meta-World v3 tasks (object start and goal), one drawn per reset.
+
+The tasks come from Meta-World's own ML1 distribution, drawn with `task_seed`, so the same seed gives the
+same N tasks in every process. The goal is hidden from the observation (the paper's setting; Meta-World
+zeroes its slots), `info["success"]` is passed on, and episodes truncate at `max_episode_steps`
+(Meta-World's 500 by default) and are never stepped past it. `metaworld/TASK-v3` is the 50 MT1 tasks.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+
+
+def _import_metaworld():
+    try:
+        import metaworld
+    except ImportError:
+        raise ImportError("Meta-World is not installed: pip install 'metaworld>=3'") from None
+    return metaworld
+
+
+def task_names() -> list[str]:
+    """Every v3 task name, e.g. 'push', 'reach', 'pick-place'."""
+    metaworld = _import_metaworld()
+    return sorted(name.removesuffix("-v3") for name in metaworld.ALL_V3_ENVIRONMENTS)
+
+
+def draw_tasks(task: str, n: int | None, task_seed: int, held_out: bool = False) -> list:
+    """n tasks of `task` from its ML1 distribution (train or held-out side), or all 50 MT1 tasks."""
+    metaworld = _import_metaworld()
+    name = f"{task}-v3"
+    if n is None:
+        return list(metaworld.MT1(name, seed=task_seed).train_tasks)
+    pool: list = []
+    batch = 0
+    while len(pool) < n:  # each ML1 instance offers 50 tasks; draw more batches for larger n
+        ml1 = metaworld.ML1(name, seed=task_seed + 7919 * batch)
+        pool += list(ml1.test_tasks if held_out else ml1.train_tasks)
+        batch += 1
+    order = np.random.default_rng(task_seed).permutation(len(pool))[:n]
+    return [pool[i] for i in sorted(order)]
+
+
+class MetaWorldTasks(gym.Env):
+    """One Meta-World v3 environment cycling through a fixed list of tasks, chosen uniformly per reset."""
+
+    metadata = {"render_modes": []}
+
+    def __init__(self, task: str, n_tasks: int | None = None, task_seed: int = 0, test_tasks: str = "train",
+                 max_episode_steps: int = 500) -> None:
+        metaworld = _import_metaworld()
+        self.tasks = draw_tasks(task, n_tasks, task_seed, held_out=test_tasks == "held_out")
+        self._env = metaworld.ML1(f"{task}-v3", seed=task_seed).train_classes[f"{task}-v3"]()
+        self._env._partially_observable = True  # hide the goal
+        self.max_episode_steps = min(max_episode_steps, self._env.max_path_length)
+        self.observation_space = gym.spaces.Box(
+            self._env.observation_space.low, self._env.observation_space.high, dtype=np.float64)
+        self.action_space = gym.spaces.Box(-1.0, 1.0, shape=self._env.action_space.shape, dtype=np.float32)
+        self.task_index = 0
+        self._t = 0
+
+    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
+        super().reset(seed=seed)
+        self.task_index = int(self.np_random.integers(len(self.tasks)))
+        self._set_task(self.tasks[self.task_index])
+        inner_seed = int(self.np_random.integers(2**31)) if seed is not None else None
+        obs, info = self._env.reset(seed=inner_seed)
+        self._t = 0
+        return obs.astype(np.float64), {**info, "task": self.task_index}
+
+    def _set_task(self, task) -> None:
+        """Meta-World's set_task, then hide the goal again (MT1 tasks arrive goal-observable)."""
+        env = self._env
+        _ = env.sawyer_observation_space  # cached; set_task may delete it when observability changes
+        env.set_task(task)
+        if not env._partially_observable:
+            env._partially_observable = True
+            env.__dict__.pop("sawyer_observation_space", None)  # recomputed, goal-hidden, when next used
+
+    def step(self, action):
+        obs, rew, terminated, truncated, info = self._env.step(np.asarray(action, dtype=np.float32))
+        self._t += 1
+        truncated = bool(truncated) or self._t >= self.max_episode_steps
+        info = {**info, "task": self.task_index, "success": float(info.get("success", 0.0))}
+        return obs.astype(np.float64), float(rew), bool(terminated), truncated, info
+
+    @property
+    def goal(self) -> np.ndarray:
+        return np.array(self._env._target_pos, dtype=np.float64)
+
+    def close(self) -> None:
+        self._env.close()

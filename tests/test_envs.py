@@ -1,0 +1,177 @@
+"""Environments: one factory, every family, hidden goals, changing physics, clear errors."""
+
+import json
+import subprocess
+import sys
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from gymnasium.utils.env_checker import check_env
+
+from lcsac import envs
+from lcsac.cli import main
+from lcsac.envs import POINT_GOAL_ID
+
+
+@pytest.fixture(scope="module")
+def push10():
+    return envs.make("metaworld/push-v3-10")
+
+
+def test_point_goal_passes_env_checker_and_behaves_as_specified():
+    check_env(gym.make(POINT_GOAL_ID).unwrapped)
+    env = envs.make(POINT_GOAL_ID)
+    goals = env.unwrapped.goals
+    assert goals.shape == (10, 2)
+    assert np.allclose(np.linalg.norm(goals, axis=1), 1.0) and (goals[:, 1] >= -1e-9).all()
+    seen = set()
+    for episode in range(60):
+        obs, info = env.reset(seed=episode)
+        assert np.array_equal(obs, np.zeros(2, np.float32))  # the goal is not in the observation
+        seen.add(info["goal"])
+        goal = goals[info["goal"]]
+        for t in range(50):
+            obs, rew, terminated, truncated, _ = env.step(np.array([1.0, 5.0]))  # clipped to [-1, 1]
+            assert np.allclose(obs, np.minimum(0.1 * (t + 1), 2.0), atol=1e-6)
+            assert np.isclose(rew, -np.linalg.norm(obs.astype(np.float64) - goal), atol=1e-6)
+            assert not terminated and truncated == (t == 49)
+    assert seen == set(range(10))
+
+
+@pytest.mark.parametrize("env_id", ["mujoco/HalfCheetah-v5", "nonstationary/Hopper-v5?every=20",
+                                    "metarl/cheetah-vel-v5", "metarl/cheetah-dir-v5", "Pendulum-v1"])
+def test_every_family_passes_env_checker(env_id):
+    check_env(envs.make(env_id), skip_render_check=True)
+
+
+def test_metaworld_push_10_hides_the_goal_and_cycles_through_10_tasks(push10):
+    check_env(push10, skip_render_check=True)
+    goals = set()
+    obs, _ = push10.reset(seed=0)
+    for _ in range(150):
+        obs, info = push10.reset()
+        assert not obs[-3:].any()  # the goal slots of the observation are zero
+        goals.add(tuple(np.round(push10.goal, 6)))
+    assert len(goals) == 10
+    obs, rew, terminated, truncated, info = push10.step(push10.action_space.sample())
+    assert "success" in info and not obs[-3:].any()
+
+
+def test_metaworld_episodes_truncate_at_max_episode_steps_and_never_go_past(push10):
+    assert push10.max_episode_steps == 500
+    push10.max_episode_steps = 25
+    try:
+        push10.reset(seed=1)
+        for t in range(25):
+            *_, terminated, truncated, _ = push10.step(push10.action_space.sample())
+            assert truncated == (t == 24)
+    finally:
+        push10.max_episode_steps = 500
+
+
+def _goals_of(env_id: str) -> list:
+    env = envs.make(env_id)
+    out = []
+    for task in env.tasks:
+        env._set_task(task)
+        env._env.reset(seed=0)
+        out.append(np.round(env.goal, 6).tolist())
+    return out
+
+
+def test_the_same_task_seed_gives_the_same_tasks_in_a_fresh_process(push10):
+    here = _goals_of("metaworld/push-v3-4?task_seed=5")
+    code = ("import json, sys; sys.path.insert(0, 'tests'); from test_envs import _goals_of; "
+            "print(json.dumps(_goals_of('metaworld/push-v3-4?task_seed=5')))")
+    there = json.loads(subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                                      check=True).stdout.strip().splitlines()[-1])
+    assert here == there and len({tuple(g) for g in here}) == 4
+    assert _goals_of("metaworld/push-v3-4?task_seed=6") != here
+    held_out = _goals_of("metaworld/push-v3-4?task_seed=5&test_tasks=held_out")
+    assert not {tuple(g) for g in held_out} & {tuple(g) for g in here}
+
+
+def test_dynamics_wrapper_changes_the_physics_and_restores_it_exactly():
+    env = envs.make("nonstationary/HalfCheetah-v5?params=mass,damping,friction,gravity&scale=0.5:2")
+    wrapper, model = env, env.unwrapped.model
+    nominal = {p: v.copy() for p, v in wrapper.nominal.items()}
+    _, info = env.reset(seed=0)
+    factors = info["dynamics"]
+    assert set(factors) == {"mass", "damping", "friction", "gravity"}
+    assert all(0.5 <= f <= 2.0 and f != 1.0 for f in factors.values())
+    assert not np.array_equal(model.body_mass, nominal["mass"])
+    np.testing.assert_allclose(model.body_mass, nominal["mass"] * factors["mass"])
+    np.testing.assert_allclose(model.opt.gravity, nominal["gravity"] * factors["gravity"])
+
+    actions = np.random.default_rng(0).uniform(-1, 1, size=(30, 6))
+    data = env.unwrapped.data
+    qpos, qvel = data.qpos.copy(), data.qvel.copy()
+    changed = [env.step(a)[0] for a in actions]
+    wrapper.restore()
+    for p, value in nominal.items():
+        assert np.array_equal(wrapper.nominal[p], value) and np.array_equal(getattr_path(model, p), value)
+    env.unwrapped.set_state(qpos, qvel)
+    original = [env.step(a)[0] for a in actions]
+    assert np.abs(np.array(changed) - np.array(original)).max() > 1e-3  # another trajectory
+    for seed in range(5):  # many draws, no drift
+        env.reset(seed=seed)
+    wrapper.restore()
+    assert np.array_equal(model.body_mass, nominal["mass"])
+
+
+def getattr_path(model, param):
+    from lcsac.envs.dynamics import _field
+
+    return _field(model, param)
+
+
+def test_with_every_k_the_change_happens_at_step_k():
+    env = envs.make("nonstationary/Hopper-v5?params=mass&every=10")
+    _, info = env.reset(seed=3)
+    first = info["dynamics"]["mass"]
+    masses = []
+    for _ in range(25):
+        *_, terminated, truncated, info = env.step(np.zeros(3))
+        masses.append(info["dynamics"]["mass"])
+        assert not terminated
+    assert masses[:10] == [first] * 10  # steps 1..10 ran under the first draw
+    assert masses[10] != first and masses[10:20] == [masses[10]] * 10 and masses[20] != masses[10]
+
+
+def test_cheetah_targets_change_the_reward():
+    env = envs.make("metarl/cheetah-vel-v5?scale=1:2")
+    _, info = env.reset(seed=0)
+    assert 1 <= info["target"] <= 2
+    _, rew, *_, step_info = env.step(np.zeros(6))
+    assert np.isclose(rew, -abs(step_info["x_velocity"] - info["target"]) + step_info["reward_ctrl"])
+    directions = set()
+    env = envs.make("metarl/cheetah-dir-v5")
+    for seed in range(10):
+        directions.add(env.reset(seed=seed)[1]["target"])
+    assert directions == {-1.0, 1.0}
+
+
+@pytest.mark.parametrize("env_id, expected", [
+    ("metaworld/pushh-v3-10", "v3 tasks: assembly"),
+    ("metaworld/push-v3-0", "N='0'"),
+    ("mujoco/Foo-v5", "available: Hopper-v5"),
+    ("nonstationary/HalfCheetah-v5?params=size", "choose from mass, damping, friction, gravity"),
+    ("nonstationary/HalfCheetah-v5?every=-3", "every"),
+    ("lcsac/PointGoal-v0?foo=1", "unknown option 'foo'; options: n_goals, episode_steps"),
+    ("Nope-v9", "families: lcsac, metaworld, mujoco, nonstationary, metarl"),
+])
+def test_bad_ids_and_options_are_rejected_in_one_line(env_id, expected, capsys, tmp_path):
+    with pytest.raises(envs.EnvError, match=expected.replace("(", r"\(")):
+        envs.make(env_id)
+    assert main(["train", "--env", env_id, "--out", str(tmp_path / "run")]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and expected in err and not (tmp_path / "run").exists()
+
+
+def test_lcsac_envs_lists_every_family(capsys):
+    assert main(["envs"]) == 0
+    text = capsys.readouterr().out
+    for family in envs.FAMILIES:
+        assert f"{family}/" in text
+    assert POINT_GOAL_ID in text and "metaworld/push-v3-10" in text
