@@ -71,7 +71,7 @@ def _build_point_goal(name: str, opts: dict[str, str], max_steps: int) -> gym.En
     kwargs = {k: _int(k, v, low=1) for k, v in opts.items()}
     if max_steps:
         kwargs["episode_steps"] = max_steps
-    return gym.make(POINT_GOAL_ID, **kwargs)
+    return PointGoalEnv(**kwargs)  # it passes check_env: no checker wrappers on the hot path
 
 
 def _build_metaworld(name: str, opts: dict[str, str], max_steps: int) -> gym.Env:
