@@ -175,3 +175,14 @@ def test_lcsac_envs_lists_every_family(capsys):
     for family in envs.FAMILIES:
         assert f"{family}/" in text
     assert POINT_GOAL_ID in text and "metaworld/push-v3-10" in text
+
+
+def test_training_on_metaworld_reports_success_rate(tiny, tmp_path):
+    from lcsac import LCSAC
+
+    LCSAC(tiny(env="metaworld/reach-v3-2", steps=300, update_start=100, max_episode_steps=100,
+               eval_episodes=2)).learn(out=tmp_path / "run")
+    rows = (tmp_path / "run" / "eval.csv").read_text().splitlines()
+    assert len(rows) == 3  # header, step 0, step 300
+    success = rows[-1].split(",")[3]
+    assert success != "" and 0.0 <= float(success) <= 1.0
