@@ -43,13 +43,14 @@ class _Resampling(gym.Wrapper, gym.utils.RecordConstructorArgs):
         # derived quantities and solver warm start) leaks into the episode.
         obs, info = self.env.reset(options=options)
         self._t = 0
-        return obs, {**info, **self.describe()}
+        info.update(self.describe())
+        return obs, info
 
     def step(self, action):
         obs, rew, terminated, truncated, info = self.env.step(action)
         self._t += 1
         rew = self.reward(rew, info)
-        info = {**info, **self.describe()}  # the factors that produced this step
+        info.update(self.describe())  # the factors that produced this step (new objects every call)
         if self.every and self._t % self.every == 0:
             self.resample()
         return obs, rew, terminated, truncated, info
