@@ -123,8 +123,6 @@ def _prepare_out(out: Path, force: bool, checkpoint_bytes: int) -> None:
 
 
 def _eval(args: argparse.Namespace) -> int:
-    if not (args.run_dir / "config.yaml").exists():
-        raise ConfigError(f"{args.run_dir}: not a run directory (no config.yaml)")
     if args.episodes is not None and args.episodes < 1:
         raise ConfigError(f"--episodes={args.episodes}: must be >= 1")
     model = LCSAC.load(args.run_dir, device=args.device)
