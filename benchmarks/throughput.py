@@ -1,0 +1,246 @@
+"""Training throughput of lcsac SAC and LC-SAC against Stable-Baselines3 SAC and a CleanRL-style reference.
+
+    python benchmarks/throughput.py [--quick] [--steps N] [--threads T] [--repeats R]
+
+One invocation times, on HalfCheetah-v5 with identical settings (MLPs 2x256, batch 256, one SAC update per
+env step on average, fixed alpha 0.2, the same number of steps after learning starts):
+  (a) lcsac SAC, (b) lcsac LC-SAC at the paper's defaults (one encoder update per env step on average),
+  (c) Stable-Baselines3 SAC, (d) a plain CleanRL-style PyTorch SAC written below as the reference.
+Each run is a fresh child process (so peak memory is its own); runs alternate, `--repeats` times each, and
+the best is reported. It also prints the FLOPs of one update, this machine's matrix-multiply rate for those
+shapes, and each implementation's updates/s as a fraction of that floor. Needs `pip install -e .[bench]`.
+"""
+
+from __future__ import annotations
+
+import argparse
+import concurrent.futures
+import multiprocessing
+import resource
+import time
+
+HIDDEN, BATCH, ENV_ID, ALPHA = 256, 256, "HalfCheetah-v5", 0.2
+
+
+# ---------------------------------------------------------------------- the four implementations
+def run_lcsac(algo: str, start: int, steps: int, threads: int) -> dict:
+    from lcsac import LCSAC, Config
+
+    cfg = Config(algo=algo, env=ENV_ID, steps=start, seed=0, threads=threads, batch_size=BATCH,
+                 hidden_sizes=[HIDDEN, HIDDEN], alpha=ALPHA, update_start=start, eval_every=10**9,
+                 eval_episodes=1, buffer_size=start + steps, context_batch_size=128,
+                 # the paper's one encoder update per env step, in bursts short enough to fall in the window
+                 context_update_every=50)
+    model = LCSAC(cfg)
+    model.learn(progress=False)  # random actions up to learning start
+    model.config = cfg.replace(steps=start + steps)
+    began = time.perf_counter()
+    model.learn(progress=False)  # includes one 1000-step evaluation episode at the end (about 1 %)
+    return _result(steps, time.perf_counter() - began)
+
+
+def run_sb3(start: int, steps: int, threads: int) -> dict:
+    import gymnasium as gym
+    import torch
+    from stable_baselines3 import SAC
+    from stable_baselines3.common.callbacks import BaseCallback
+
+    torch.set_num_threads(threads)
+
+    class Clock(BaseCallback):
+        began = 0.0
+
+        def _on_step(self) -> bool:
+            if self.num_timesteps == start:
+                Clock.began = time.perf_counter()
+            return True
+
+    model = SAC("MlpPolicy", gym.make(ENV_ID), batch_size=BATCH, learning_starts=start, ent_coef=ALPHA,
+                buffer_size=start + steps, train_freq=1, gradient_steps=1, device="cpu", seed=0,
+                policy_kwargs={"net_arch": [HIDDEN, HIDDEN]})
+    model.learn(total_timesteps=start + steps, callback=Clock())
+    return _result(steps, time.perf_counter() - Clock.began)
+
+
+def run_cleanrl(start: int, steps: int, threads: int) -> dict:
+    """A straightforward single-file SAC in the CleanRL style: two critic modules, one update per step."""
+    import gymnasium as gym
+    import numpy as np
+    import torch
+    import torch.nn.functional as F
+    from torch import nn
+
+    torch.set_num_threads(threads)
+    torch.manual_seed(0)
+    env = gym.make(ENV_ID)
+    obs_dim, act_dim = env.observation_space.shape[0], env.action_space.shape[0]
+
+    def q_net():
+        return nn.Sequential(nn.Linear(obs_dim + act_dim, HIDDEN), nn.ReLU(), nn.Linear(HIDDEN, HIDDEN), nn.ReLU(),
+                             nn.Linear(HIDDEN, 1))
+
+    class Policy(nn.Module):
+        def __init__(self):
+            super().__init__()
+            self.body = nn.Sequential(nn.Linear(obs_dim, HIDDEN), nn.ReLU(), nn.Linear(HIDDEN, HIDDEN), nn.ReLU())
+            self.mean, self.log_std = nn.Linear(HIDDEN, act_dim), nn.Linear(HIDDEN, act_dim)
+
+        def forward(self, x):
+            h = self.body(x)
+            log_std = -5 + 3.5 * (torch.tanh(self.log_std(h)) + 1)
+            normal = torch.distributions.Normal(self.mean(h), log_std.exp())
+            u = normal.rsample()
+            a = torch.tanh(u)
+            return a, (normal.log_prob(u) - torch.log(1 - a.pow(2) + 1e-6)).sum(1)
+
+    pi, q1, q2, q1_t, q2_t = Policy(), q_net(), q_net(), q_net(), q_net()
+    q1_t.load_state_dict(q1.state_dict())
+    q2_t.load_state_dict(q2.state_dict())
+    q_opt = torch.optim.Adam([*q1.parameters(), *q2.parameters()], lr=3e-4)
+    pi_opt = torch.optim.Adam(pi.parameters(), lr=3e-4)
+    n = start + steps
+    buf = {k: np.zeros((n, d), np.float32) for k, d in (("o", obs_dim), ("a", act_dim), ("r", 1), ("o2", obs_dim),
+                                                         ("d", 1))}
+    rng = np.random.default_rng(0)
+    obs, _ = env.reset(seed=0)
+    began = 0.0
+    for t in range(n):
+        if t == start:
+            began = time.perf_counter()
+        if t < start:
+            act = env.action_space.sample()
+        else:
+            with torch.no_grad():
+                act = pi(torch.as_tensor(obs, dtype=torch.float32)[None])[0][0].numpy()
+        obs2, rew, term, trunc, _ = env.step(act)
+        for k, v in (("o", obs), ("a", act), ("r", rew), ("o2", obs2), ("d", term)):
+            buf[k][t] = v
+        obs = obs2
+        if term or trunc:
+            obs, _ = env.reset()
+        if t >= start:
+            idx = rng.integers(0, t + 1, BATCH)
+            o, a, r, o2, d = (torch.as_tensor(buf[k][idx]) for k in ("o", "a", "r", "o2", "d"))
+            with torch.no_grad():
+                a2, logp2 = pi(o2)
+                x2 = torch.cat([o2, a2], 1)
+                target = r.flatten() + 0.99 * (1 - d.flatten()) * (
+                    torch.min(q1_t(x2), q2_t(x2)).flatten() - ALPHA * logp2)
+            x = torch.cat([o, a], 1)
+            q_loss = F.mse_loss(q1(x).flatten(), target) + F.mse_loss(q2(x).flatten(), target)
+            q_opt.zero_grad()
+            q_loss.backward()
+            q_opt.step()
+            a_pi, logp = pi(o)
+            xp = torch.cat([o, a_pi], 1)
+            pi_loss = (ALPHA * logp - torch.min(q1(xp), q2(xp)).flatten()).mean()
+            pi_opt.zero_grad()
+            pi_loss.backward()
+            pi_opt.step()
+            with torch.no_grad():
+                for net, tgt in ((q1, q1_t), (q2, q2_t)):
+                    for p, p_t in zip(net.parameters(), tgt.parameters(), strict=True):
+                        p_t.mul_(0.995).add_(0.005 * p)
+    return _result(steps, time.perf_counter() - began)
+
+
+def _result(steps: int, seconds: float) -> dict:
+    return {"steps_per_s": steps / seconds, "updates_per_s": steps / seconds,
+            "peak_mib": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024}
+
+
+# ---------------------------------------------------------------------- FLOPs and the floor
+def sac_update_flops(obs_dim: int, act_dim: int, with_critic_weight_grads_in_actor_step: bool) -> float:
+    """Matrix-multiply FLOPs of one SAC update (2 FLOPs per multiply-add)."""
+    def mlp(sizes, batch, passes):  # passes: 1 forward, +1 input grads, +1 weight grads
+        return sum(2 * batch * a * b * passes for a, b in zip(sizes[:-1], sizes[1:], strict=True))
+
+    actor = [obs_dim, HIDDEN, HIDDEN, 2 * act_dim]
+    critic = [obs_dim + act_dim, HIDDEN, HIDDEN, 1]
+    target = mlp(actor, BATCH, 1) + 2 * mlp(critic, BATCH, 1)
+    critic_step = 2 * (mlp(critic, BATCH, 3) - 2 * BATCH * critic[0] * critic[1])  # no grads for the inputs
+    actor_critics = 2 * mlp(critic, BATCH, 3 if with_critic_weight_grads_in_actor_step else 2)
+    actor_step = mlp(actor, BATCH, 3) - 2 * BATCH * actor[0] * actor[1] + actor_critics
+    return float(target + critic_step + actor_step)
+
+
+def encoder_update_flops(transition_dim: int, hidden: int = 128, windows: int = 128, length: int = 20,
+                         context_dim: int = 5) -> float:
+    """One encoder update: input Linear, LSTM (4 gates on input and state), output Linear and heads,
+    forward plus backward (about twice the forward), and the N x N InfoNCE scores."""
+    per_step = transition_dim * hidden + 4 * hidden * hidden * 2 + hidden * hidden
+    forward = 2 * windows * length * per_step + 2 * windows * (hidden * context_dim + transition_dim * context_dim
+                                                               + windows * context_dim)
+    return 3.0 * forward
+
+
+def matmul_rate(threads: int) -> float:
+    """Measured FLOP/s of the update's matrix shapes (batch x 256 @ 256 x 256) on `threads` threads."""
+    import torch
+
+    torch.set_num_threads(threads)
+    a, b = torch.randn(BATCH, HIDDEN), torch.randn(HIDDEN, HIDDEN)
+    for _ in range(50):
+        a @ b
+    n = 2000
+    began = time.perf_counter()
+    for _ in range(n):
+        a @ b
+    return 2 * BATCH * HIDDEN * HIDDEN * n / (time.perf_counter() - began)
+
+
+# ---------------------------------------------------------------------- the table
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--quick", action="store_true", help="fewer steps and one repeat (under 5 minutes)")
+    parser.add_argument("--steps", type=int, default=None, help="timed env steps after learning starts")
+    parser.add_argument("--start", type=int, default=1000, help="random steps before learning starts")
+    parser.add_argument("--threads", type=int, default=2)
+    parser.add_argument("--repeats", type=int, default=None)
+    parser.add_argument("--only", nargs="*", default=None, help="subset of: lcsac-sac lcsac sb3 cleanrl")
+    args = parser.parse_args()
+    steps = args.steps or (1000 if args.quick else 5000)
+    repeats = args.repeats or (1 if args.quick else 2)
+    runs = {"lcsac-sac": (run_lcsac, ("sac",)), "lcsac": (run_lcsac, ("lcsac",)), "sb3": (run_sb3, ()),
+            "cleanrl": (run_cleanrl, ())}
+    names = args.only or list(runs)
+    best: dict[str, dict] = {}
+    ctx = multiprocessing.get_context("spawn")
+    for repeat in range(repeats):
+        for name in names:  # alternate implementations within each repeat
+            fn, extra = runs[name]
+            with concurrent.futures.ProcessPoolExecutor(max_workers=1, mp_context=ctx) as pool:
+                result = pool.submit(fn, *extra, args.start, steps, args.threads).result()
+            print(f"  repeat {repeat + 1}: {name:10} {result['steps_per_s']:8.1f} steps/s", flush=True)
+            if name not in best or result["steps_per_s"] > best[name]["steps_per_s"]:
+                best[name] = result
+
+    import gymnasium as gym
+
+    env = gym.make(ENV_ID)
+    obs_dim, act_dim = env.observation_space.shape[0], env.action_space.shape[0]
+    flops = sac_update_flops(obs_dim, act_dim, True)
+    flops_lean = sac_update_flops(obs_dim, act_dim, False)
+    enc_flops = encoder_update_flops(obs_dim + act_dim + 1)
+    rate = matmul_rate(args.threads)
+    floor = rate / flops_lean
+    print(f"\n{ENV_ID}, {steps} timed steps after {args.start} random ones, {args.threads} threads, best of {repeats}")
+    print(f"one SAC update: {flops / 1e9:.3f} GFLOP ({flops_lean / 1e9:.3f} without the critic weight-gradients "
+          f"of the actor step); one encoder update: {enc_flops / 1e9:.2f} GFLOP")
+    print(f"matrix multiply {BATCH}x{HIDDEN} @ {HIDDEN}x{HIDDEN}: {rate / 1e9:.0f} GFLOP/s -> floor "
+          f"{floor:.0f} SAC updates/s")
+    base = best.get("sb3")
+    print(f"{'implementation':14} {'env steps/s':>12} {'updates/s':>10} {'of floor':>9} {'peak MiB':>9} "
+          f"{'vs SB3':>7}")
+    for name in names:
+        r = best[name]
+        ratio = f"{r['steps_per_s'] / base['steps_per_s']:.2f}x" if base else "-"
+        print(f"{name:14} {r['steps_per_s']:>12.1f} {r['updates_per_s']:>10.1f} {r['updates_per_s'] / floor:>9.0%} "
+              f"{r['peak_mib']:>9.0f} {ratio:>7}")
+    if "lcsac" in best and "lcsac-sac" in best:
+        cost = best["lcsac-sac"]["steps_per_s"] / best["lcsac"]["steps_per_s"]
+        print(f"LC-SAC costs {cost:.2f}x lcsac SAC per env step (one encoder update per step on average)")
+
+
+if __name__ == "__main__":
+    main()
