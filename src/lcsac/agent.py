@@ -62,7 +62,7 @@ class Agent:
     def act(self, obs: np.ndarray, context: np.ndarray, deterministic: bool = False) -> np.ndarray:
         o = torch.as_tensor(obs, dtype=torch.float32, device=self.device).reshape(1, -1)
         c = torch.as_tensor(context, dtype=torch.float32, device=self.device).reshape(1, -1)
-        a = self.sac.actor.deterministic(o, c) if deterministic else self.sac.actor.sample(o, c)[0]
+        a = self.sac.actor.deterministic(o, c) if deterministic else self.sac.actor.explore(o, c)
         return a[0].cpu().numpy()
 
     def store(self, obs, act, rew: float, next_obs, terminated: bool, truncated: bool,

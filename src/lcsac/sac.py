@@ -94,6 +94,11 @@ class Actor(nn.Module):
         log_prob = log_prob - torch.log(self.act_scale * (1 - y.pow(2)) + 1e-6).sum(-1)
         return y * self.act_scale + self.act_bias, log_prob
 
+    def explore(self, obs: Tensor, context: Tensor) -> Tensor:
+        """a ~ π(·|s, c) without its log-probability (acting)."""
+        mean, log_std = self(obs, context)
+        return torch.tanh(mean + log_std.exp() * torch.randn_like(mean)) * self.act_scale + self.act_bias
+
     def deterministic(self, obs: Tensor, context: Tensor) -> Tensor:
         mean, _ = self(obs, context)
         return torch.tanh(mean) * self.act_scale + self.act_bias
