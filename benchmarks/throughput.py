@@ -144,6 +144,28 @@ def run_cleanrl(start: int, steps: int, threads: int) -> dict:
     return _result(steps, time.perf_counter() - began)
 
 
+def time_encoder_update(threads: int, updates: int = 40) -> float:
+    """Seconds per LC-SAC encoder update at the paper's defaults (128 windows of 20 steps, LSTM 128)."""
+    import numpy as np
+    import torch
+
+    from lcsac import LCSAC, Config
+
+    model = LCSAC(Config(env=ENV_ID, steps=1, threads=threads, buffer_size=5000))
+    torch.set_num_threads(threads)
+    agent, rng = model.agent, np.random.default_rng(0)
+    obs_dim, act_dim = agent.obs_dim, agent.act_dim
+    for t in range(5000):
+        agent.context_buffer.add(rng.standard_normal(obs_dim), rng.uniform(-1, 1, act_dim), rng.standard_normal(),
+                                 rng.standard_normal(obs_dim), False, t % 1000 == 999)
+    for _ in range(5):
+        agent.update_encoder()
+    began = time.perf_counter()
+    for _ in range(updates):
+        agent.update_encoder()
+    return (time.perf_counter() - began) / updates
+
+
 def _result(steps: int, seconds: float) -> dict:
     return {"steps_per_s": steps / seconds, "updates_per_s": steps / seconds,
             "peak_mib": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024}
@@ -237,6 +259,10 @@ def main() -> None:
         ratio = f"{r['steps_per_s'] / base['steps_per_s']:.2f}x" if base else "-"
         print(f"{name:14} {r['steps_per_s']:>12.1f} {r['updates_per_s']:>10.1f} {r['updates_per_s'] / floor:>9.0%} "
               f"{r['peak_mib']:>9.0f} {ratio:>7}")
+    with concurrent.futures.ProcessPoolExecutor(max_workers=1, mp_context=ctx) as pool:
+        enc_s = pool.submit(time_encoder_update, args.threads).result()
+    print(f"one encoder update: {enc_s * 1e3:.1f} ms = {enc_flops / enc_s / 1e9:.0f} GFLOP/s, "
+          f"{enc_flops / enc_s / rate:.0%} of the matrix-multiply rate")
     if "lcsac" in best and "lcsac-sac" in best:
         cost = best["lcsac-sac"]["steps_per_s"] / best["lcsac"]["steps_per_s"]
         print(f"LC-SAC costs {cost:.2f}x lcsac SAC per env step (one encoder update per step on average)")

@@ -118,6 +118,7 @@ class SAC(nn.Module):
         self.critic_target = TwinCritic(obs_dim + context_dim + act_dim, hidden_sizes)
         self.critic_target.load_state_dict(self.critic.state_dict())
         self.critic_target.requires_grad_(False)
+        self._params, self._target_params = list(self.critic.parameters()), list(self.critic_target.parameters())
         self.gamma, self.tau, self.autotune = gamma, tau, autotune_alpha
         self.log_alpha = nn.Parameter(torch.tensor(math.log(alpha) if alpha > 0 else -math.inf),
                                       requires_grad=autotune_alpha)
@@ -173,9 +174,8 @@ class SAC(nn.Module):
             loss_alpha.backward()
             self.alpha_optimizer.step()
 
-        with torch.no_grad():  # Polyak averaging: φ̄ ← τ φ + (1 − τ) φ̄
-            for p, p_target in zip(self.critic.parameters(), self.critic_target.parameters(), strict=True):
-                p_target.lerp_(p, self.tau)
+        with torch.no_grad():  # Polyak averaging: φ̄ ← τ φ + (1 − τ) φ̄, one fused call for all tensors
+            torch._foreach_lerp_(self._target_params, self._params, self.tau)
 
         return {"loss_q": loss_q.detach(), "loss_pi": loss_pi.detach(), "alpha": self.alpha,
                 "q_mean": q_pi.detach().mean(), "entropy": -log_pi.detach().mean()}
