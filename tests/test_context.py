@@ -52,3 +52,30 @@ def test_first_context_of_an_episode_is_the_all_padding_context(tiny):
     history = model.agent.history(training=False)
     np.testing.assert_allclose(rl.context[: len(rl)][starts], np.repeat(history.reset()[None], 4, 0),
                                atol=1e-6)
+
+
+@pytest.mark.parametrize("mode", ["window", "episode"])
+def test_refresh_after_an_encoder_change_equals_recomputing_the_window(mode, tiny):
+    model = LCSAC(tiny(update_start=10_000, steps=1, context_mode=mode, window=6))
+    history, encoder = model.agent.history(training=False), model.agent.encoder
+    rng = np.random.default_rng(0)
+    history.reset()
+    steps = [(rng.standard_normal(2), rng.uniform(-1, 1, 2), float(rng.standard_normal())) for _ in range(9)]
+    for obs, act, rew in steps:
+        history.push(obs, act, rew)
+    with torch.no_grad():  # an "encoder update"
+        for p in encoder.parameters():
+            p.add_(0.1 * torch.randn_like(p))
+    refreshed = history.refresh()
+    seq = np.array([np.concatenate([o, a, [r]]) for o, a, r in steps], dtype=np.float32)
+    if mode == "window":
+        seq = seq[-6:]
+    else:
+        seq = np.concatenate([np.zeros((1, 5), np.float32), seq])
+    with torch.no_grad():
+        expected = encoder(torch.as_tensor(seq)[None])[0].mu[0, -1].numpy()
+    np.testing.assert_allclose(refreshed, expected, atol=1e-5)
+    # and the next episode starts from the new encoder's all-padding context
+    with torch.no_grad():
+        pad = encoder(torch.zeros(1, 6 if mode == "window" else 1, 5))[0].mu[0, -1].numpy()
+    np.testing.assert_allclose(history.reset(), pad, atol=1e-5)

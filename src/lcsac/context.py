@@ -28,12 +28,18 @@ class ContextHistory:
         self.device = torch.device(device)
         self._episode: list[np.ndarray] = []  # every transition of the episode, for `refresh`
         self._state: tuple[torch.Tensor, torch.Tensor] | None = None  # LSTM (h, c): [1, H] or [l, H] slots
-        self._padded: tuple[torch.Tensor, torch.Tensor] | None = None  # window slots at an episode start
+        # Window slots at an episode start and c_0; they depend on the weights only, so they are cached
+        # and recomputed by `refresh` after an encoder update.
+        self._padded: tuple[torch.Tensor, torch.Tensor] | None = None
+        self._padded_context: ContextDistribution | None = None
         self.context = np.zeros(encoder.context_dim, dtype=np.float32)
 
     def reset(self) -> np.ndarray:
         """Forget the episode; returns c_0 (all padding, or the zero start step)."""
         self._episode.clear()
+        if self.mode == "window" and self._padded is not None:
+            self._state = self._padded
+            return self._emit(self._padded_context)
         return self.refresh()
 
     def push(self, obs: np.ndarray, act: np.ndarray, rew: float) -> np.ndarray:
