@@ -50,6 +50,22 @@ def build_parser() -> argparse.ArgumentParser:
 
     sub.add_parser("envs", help="list every environment family with examples and options")
 
+    run = sub.add_parser("run", help="run an experiment grid (experiments/*.yaml) in local processes")
+    run.add_argument("experiment", type=Path)
+    run.add_argument("--out", type=Path, required=True, help="results directory (one run directory per run)")
+    run.add_argument("--scale", type=float, default=1.0, help="multiply steps and eval_every (default: 1)")
+    run.add_argument("--workers", type=int, default=None, help="runs at a time (default: one per core)")
+    run.add_argument("--dry-run", action="store_true", help="list the runs and exit")
+
+    for name, what in (("plot", "draw mean ± ½ std curves of a results directory"),
+                       ("summarize", "write summary.md, summary.csv and the figure into a results directory")):
+        p = sub.add_parser(name, help=what)
+        p.add_argument("results", type=Path)
+        p.add_argument("--metric", choices=["return", "success"], default="return")
+        p.add_argument("--threshold", type=float, default=None, help="report the first step the mean reaches it")
+        if name == "plot":
+            p.add_argument("--out", type=Path, default=None, help="figure path (.png; an .svg is written too)")
+
     ev = sub.add_parser("eval", help="evaluate a run's final checkpoint; prints one JSON line")
     ev.add_argument("run_dir", type=Path)
     ev.add_argument("--episodes", type=int, default=None, help="episodes (default: the run's eval_episodes)")
@@ -130,6 +146,70 @@ def _eval(args: argparse.Namespace) -> int:
     return 0
 
 
+def _run(args: argparse.Namespace) -> int:
+    from lcsac import experiments
+    from lcsac.trainer import available_cores
+
+    spec = experiments.load(args.experiment)
+    runs = experiments.expand(spec, args.scale)
+    if args.dry_run:
+        for r in runs:
+            print(f"{r.path}  steps={r.config.steps} eval_every={r.config.eval_every}")
+        return 0
+    cores = available_cores()
+    workers = args.workers or cores
+    if workers < 1:
+        raise ConfigError(f"--workers={workers}: must be >= 1")
+    experiments.write_record(spec, args.scale, args.out)
+    counts = experiments.run_local(runs, args.out, workers, cores)
+    print(json.dumps({"runs": len(runs), **counts, "out": str(args.out)}))
+    return 0
+
+
+def _figure(args: argparse.Namespace):
+    import yaml
+
+    from lcsac import plotting
+
+    curves = plotting.collect(args.results, args.metric)
+    if not curves:
+        raise ConfigError(f"{args.results}: no <env>/<variant>/seed*/eval.csv with {args.metric} values")
+    record = args.results / "experiment.yaml"
+    title = None
+    if record.exists():
+        spec = yaml.safe_load(record.read_text())
+        title = f"{spec.get('name', args.results.name)} (scale {spec.get('scale', 1)})"
+    rows = plotting.summary_rows(curves, args.threshold)
+    return plotting.plot(curves, args.metric, title), rows, plotting.format_table(rows)
+
+
+def _plot(args: argparse.Namespace) -> int:
+    fig, _, table = _figure(args)
+    out = args.out or args.results / f"{args.metric}.png"
+    fig.savefig(out.with_suffix(".png"), dpi=150)
+    fig.savefig(out.with_suffix(".svg"))
+    print(table)
+    print(f"\nfigure: {out.with_suffix('.png')} and .svg")
+    return 0
+
+
+def _summarize(args: argparse.Namespace) -> int:
+    import csv
+
+    fig, rows, table = _figure(args)
+    fig.savefig(args.results / "summary.png", dpi=150)
+    fig.savefig(args.results / "summary.svg")
+    (args.results / "summary.md").write_text(f"# {args.results.name}: {args.metric}\n\n{table}\n\n"
+                                             "![curves](summary.png)\n\nMean over seeds with a band of ±½ std; "
+                                             "AUC is the area under the mean curve divided by its step range.\n")
+    with (args.results / "summary.csv").open("w", newline="") as f:
+        writer = csv.DictWriter(f, fieldnames=list(rows[0]))
+        writer.writeheader()
+        writer.writerows(rows)
+    print(table)
+    return 0
+
+
 def _envs(args: argparse.Namespace) -> int:
     print(describe())
     return 0
@@ -138,7 +218,9 @@ def _envs(args: argparse.Namespace) -> int:
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
-        return {"train": _train, "eval": _eval, "envs": _envs}[args.command](args)
+        commands = {"train": _train, "eval": _eval, "envs": _envs, "run": _run, "plot": _plot,
+                    "summarize": _summarize}
+        return commands[args.command](args)
     except (ConfigError, EnvError, CheckpointError) as e:
         print(f"lcsac: error: {e}", file=sys.stderr)
         return 2

@@ -1,0 +1,9 @@
+# Paper Fig. 6: Meta-World ML1 with hidden goals, LC-SAC vs SAC.
+name: fig6_metaworld
+steps: 1000000
+eval_every: 10000
+seeds: 5
+envs: [metaworld/push-v3-1, metaworld/push-v3-10, metaworld/reach-v3-10, metaworld/pick-place-v3-10]
+variants:
+  LC-SAC: {algo: lcsac}
+  SAC: {algo: sac}

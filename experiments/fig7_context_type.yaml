@@ -1,0 +1,11 @@
+# Paper Fig. 7: deterministic vs probabilistic context x positive (s, a, r) vs s alone, on push-1.
+name: fig7_context_type
+steps: 1000000
+eval_every: 10000
+seeds: 5
+envs: [metaworld/push-v3-1]
+variants:
+  deterministic-sar: {context_type: deterministic, positive: sar}
+  deterministic-s: {context_type: deterministic, positive: s}
+  probabilistic-sar: {context_type: probabilistic, positive: sar, beta_kl: 0.2}
+  probabilistic-s: {context_type: probabilistic, positive: s, beta_kl: 0.2}

@@ -1,0 +1,139 @@
+"""Experiment files (`experiments/*.yaml`) and the local runner behind `lcsac run`.
+
+An experiment names environments, variants (config fields that differ between curves), seeds and a
+step budget. It expands into one ordinary run directory per (environment, variant, seed):
+`OUT/<env>/<variant>/seed<k>/`. `--scale S` multiplies `steps` and `eval_every` for a quick look; the
+scale is recorded in `OUT/experiment.yaml`. The runner skips complete runs and resumes interrupted ones.
+
+    name: fig6_metaworld
+    steps: 1000000
+    eval_every: 10000
+    seeds: 5                      # or a list: [0, 1, 2]
+    base: {eval_episodes: 10}     # fields shared by every run (optional)
+    envs: [metaworld/push-v3-10]
+    variants:
+      LC-SAC: {algo: lcsac}
+      SAC: {algo: sac}
+"""
+
+from __future__ import annotations
+
+import concurrent.futures
+import json
+import multiprocessing
+import re
+from dataclasses import dataclass
+from pathlib import Path
+
+import yaml
+
+from lcsac.config import Config, ConfigError
+
+KEYS = {"name", "steps", "eval_every", "seeds", "base", "envs", "variants", "description"}
+
+
+@dataclass(frozen=True)
+class Run:
+    env: str
+    variant: str
+    seed: int
+    config: Config
+
+    @property
+    def path(self) -> Path:
+        return Path(slug(self.env)) / slug(self.variant) / f"seed{self.seed}"
+
+
+def slug(text: str) -> str:
+    """A directory name for an env id or variant name ('metaworld/push-v3-10' -> 'metaworld_push-v3-10')."""
+    return re.sub(r"[^A-Za-z0-9._=-]+", "_", text).strip("_")
+
+
+def load(path: str | Path) -> dict:
+    try:
+        spec = yaml.safe_load(Path(path).read_text())
+    except (OSError, yaml.YAMLError) as e:
+        raise ConfigError(f"{path}: cannot read the experiment ({e.__class__.__name__})") from None
+    if not isinstance(spec, dict):
+        raise ConfigError(f"{path}: expected a mapping with envs, variants, seeds, steps")
+    unknown = set(spec) - KEYS
+    if unknown:
+        raise ConfigError(f"{path}: unknown key '{sorted(unknown)[0]}'; allowed: {', '.join(sorted(KEYS))}")
+    for key in ("envs", "variants", "steps"):
+        if key not in spec:
+            raise ConfigError(f"{path}: missing '{key}'")
+    return spec
+
+
+def expand(spec: dict, scale: float = 1.0) -> list[Run]:
+    """Every run the experiment names, with `steps` and `eval_every` multiplied by `scale`."""
+    if not 0 < scale <= 1e6:
+        raise ConfigError(f"--scale {scale}: must be > 0")
+    seeds = spec.get("seeds", 5)
+    seeds = list(range(seeds)) if isinstance(seeds, int) else list(seeds)
+    steps = max(1, round(spec["steps"] * scale))
+    eval_every = max(1, round(spec.get("eval_every", 10_000) * scale))
+    base = Config.from_dict({**spec.get("base", {}), "steps": steps, "eval_every": eval_every})
+    runs = []
+    for env in spec["envs"]:
+        for variant, fields in spec["variants"].items():
+            for seed in seeds:
+                try:
+                    config = Config.from_dict({**(fields or {}), "env": env, "seed": seed}, base=base)
+                except ConfigError as e:
+                    raise ConfigError(f"variant {variant}: {e}") from None
+                runs.append(Run(env, variant, seed, config))
+    return runs
+
+
+def status(run_dir: Path) -> str:
+    """'complete', 'partial' (a checkpoint to resume from) or 'new'."""
+    from lcsac import checkpoint
+
+    found = checkpoint.find(run_dir / "checkpoint")
+    if found is None:
+        return "new"
+    meta = json.loads((found / "meta.json").read_text())
+    return "complete" if meta.get("complete") else "partial"
+
+
+def run_one(run_dir: str, config: dict, threads: int) -> str:
+    """Train (or resume) one run in its own process; returns its final status."""
+    from lcsac.trainer import LCSAC
+
+    path = Path(run_dir)
+    config = Config.from_dict({**config, "threads": threads})
+    state = status(path)
+    if state == "complete":
+        return "skipped"
+    if state == "partial":
+        model = LCSAC.load(path, resume=True, threads=threads)
+    else:
+        model = LCSAC(config)
+    model.learn(out=path, progress=False)
+    return "resumed" if state == "partial" else "trained"
+
+
+def run_local(runs: list[Run], out: Path, workers: int, cores: int, progress: bool | None = None) -> dict[str, int]:
+    """Run the grid `workers` at a time in local processes, each with cores // workers torch threads."""
+    from tqdm import tqdm
+
+    threads = max(1, cores // workers)
+    counts = {"trained": 0, "resumed": 0, "skipped": 0}
+    todo = [r for r in runs if status(out / r.path) != "complete"]
+    counts["skipped"] = len(runs) - len(todo)
+    bar = tqdm(total=len(runs), initial=counts["skipped"], unit="run", disable=None if progress is None else
+               not progress)
+    ctx = multiprocessing.get_context("spawn")
+    with concurrent.futures.ProcessPoolExecutor(max_workers=workers, mp_context=ctx) as pool:
+        futures = [pool.submit(run_one, str(out / r.path), r.config.to_dict(), threads) for r in todo]
+        for future in concurrent.futures.as_completed(futures):
+            counts[future.result()] += 1
+            bar.update(1)
+    bar.close()
+    return counts
+
+
+def write_record(spec: dict, scale: float, out: Path) -> None:
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "experiment.yaml").write_text(yaml.safe_dump({**spec, "scale": scale}, sort_keys=False))

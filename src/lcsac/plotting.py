@@ -1,0 +1,102 @@
+"""Curves, tables and figures of a results directory (`lcsac plot`, `lcsac summarize`).
+
+A results directory holds run directories at `<env>/<variant>/seed<k>/eval.csv` (what `lcsac run`
+writes). Each curve is the mean over seeds with a shaded band of ±½ std (the paper's convention),
+x = env steps, on the steps every seed has reached.
+"""
+
+from __future__ import annotations
+
+import csv
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+METRICS = {"return": "return_mean", "success": "success_mean"}
+
+
+@dataclass
+class Curve:
+    steps: np.ndarray
+    mean: np.ndarray
+    std: np.ndarray
+    seeds: int
+
+
+def read_eval(path: Path, column: str) -> tuple[np.ndarray, np.ndarray]:
+    with path.open() as f:
+        rows = [row for row in csv.DictReader(f) if row.get(column) not in (None, "")]
+    return np.array([int(r["step"]) for r in rows]), np.array([float(r[column]) for r in rows])
+
+
+def collect(results: Path, metric: str = "return") -> dict[str, dict[str, Curve]]:
+    """{env: {variant: Curve}} over every `<env>/<variant>/seed*/eval.csv` under `results`."""
+    column = METRICS[metric]
+    grouped: dict[tuple[str, str], list[tuple[np.ndarray, np.ndarray]]] = {}
+    for path in sorted(results.glob("*/*/seed*/eval.csv")):
+        env, variant = path.parts[-4], path.parts[-3]
+        steps, values = read_eval(path, column)
+        if len(steps):
+            grouped.setdefault((env, variant), []).append((steps, values))
+    curves: dict[str, dict[str, Curve]] = {}
+    for (env, variant), seeds in grouped.items():
+        common = sorted(set.intersection(*(set(s.tolist()) for s, _ in seeds)))
+        table = np.array([[dict(zip(s.tolist(), v.tolist(), strict=True))[step] for step in common]
+                          for s, v in seeds])
+        curves.setdefault(env, {})[variant] = Curve(np.array(common), table.mean(0), table.std(0), len(seeds))
+    return curves
+
+
+def summary_rows(curves: dict[str, dict[str, Curve]], threshold: float | None = None) -> list[dict]:
+    """Per env and variant: final mean ± std, area under the curve (as the mean over the x range),
+    and the first step where the mean reaches `threshold`."""
+    rows = []
+    for env, variants in curves.items():
+        for variant, c in variants.items():
+            span = c.steps[-1] - c.steps[0]
+            auc = float(np.trapezoid(c.mean, c.steps) / span) if span > 0 else float(c.mean[0])
+            reached = np.flatnonzero(c.mean >= threshold) if threshold is not None else []
+            rows.append({"env": env, "variant": variant, "seeds": c.seeds, "final_step": int(c.steps[-1]),
+                         "final_mean": float(c.mean[-1]), "final_std": float(c.std[-1]), "auc": auc,
+                         "steps_to_threshold": int(c.steps[reached[0]]) if len(reached) else None})
+    return rows
+
+
+def format_table(rows: list[dict]) -> str:
+    lines = ["| env | variant | seeds | final mean ± std | AUC | steps to threshold |", "|---|---|---|---|---|---|"]
+    for r in rows:
+        reached = "-" if r["steps_to_threshold"] is None else f"{r['steps_to_threshold']:,}"
+        lines.append(f"| {r['env']} | {r['variant']} | {r['seeds']} | {r['final_mean']:.3f} ± {r['final_std']:.3f} "
+                     f"| {r['auc']:.3f} | {reached} |")
+    return "\n".join(lines)
+
+
+def plot(curves: dict[str, dict[str, Curve]], metric: str = "return", title: str | None = None):
+    """One panel per environment, one curve per variant: mean ± ½ std over seeds."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    envs = list(curves)
+    cols = min(len(envs), 3)
+    rows = (len(envs) + cols - 1) // cols
+    fig, axes = plt.subplots(rows, cols, figsize=(4.2 * cols, 3.2 * rows), squeeze=False)
+    for ax, env in zip(axes.flat, envs, strict=False):
+        for variant, c in curves[env].items():
+            (line,) = ax.plot(c.steps, c.mean, label=f"{variant} ({c.seeds})", linewidth=1.6)
+            ax.fill_between(c.steps, c.mean - 0.5 * c.std, c.mean + 0.5 * c.std, alpha=0.2,
+                            color=line.get_color(), linewidth=0)
+        ax.set_title(env, fontsize=10)
+        ax.set_xlabel("env steps", fontsize=9)
+        ax.set_ylabel("success rate" if metric == "success" else "return", fontsize=9)
+        ax.tick_params(labelsize=8)
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=8)
+    for ax in list(axes.flat)[len(envs):]:
+        ax.axis("off")
+    if title:
+        fig.suptitle(title, fontsize=11)
+    fig.tight_layout()
+    return fig

@@ -1,0 +1,121 @@
+"""Experiment grids, the local runner, plots and summaries."""
+
+import csv
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+
+from lcsac import LCSAC, checkpoint, experiments, plotting
+from lcsac.cli import main
+from lcsac.config import ConfigError
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def test_every_experiment_file_expands_to_the_runs_it_names():
+    expected = {"fig5_mujoco": 4 * 2 * 5, "fig6_metaworld": 4 * 2 * 5, "fig7_context_type": 4 * 5,
+                "fig8_buffer_size": 2 * 5, "fig9_context_update_every": 3 * 5, "fig10_beta_critic": 3 * 5,
+                "fig11_dim_window": 4 * 5, "nonstationary": 4 * 2 * 5, "pointgoal": 3 * 3}
+    for name, count in expected.items():
+        runs = experiments.expand(experiments.load(ROOT / "experiments" / f"{name}.yaml"))
+        assert len(runs) == count, name
+        assert len({r.path for r in runs}) == count, name
+
+
+def test_grid_field_values_and_scale():
+    runs = experiments.expand(experiments.load(ROOT / "experiments" / "fig9_context_update_every.yaml"), scale=0.05)
+    assert sorted({r.config.context_update_every for r in runs}) == [50, 500, 5000]
+    assert {r.config.steps for r in runs} == {50_000} and {r.config.eval_every for r in runs} == {500}
+    assert sorted({r.seed for r in runs}) == [0, 1, 2, 3, 4]
+    fig7 = experiments.expand(experiments.load(ROOT / "experiments" / "fig7_context_type.yaml"))
+    prob_s = [r for r in fig7 if r.variant == "probabilistic-s"]
+    assert all(r.config.context_type == "probabilistic" and r.config.positive == "s" and r.config.beta_kl == 0.2
+               for r in prob_s)
+
+
+def test_a_bad_variant_is_named_in_the_error():
+    spec = {"steps": 10, "envs": ["lcsac/PointGoal-v0"], "variants": {"broken": {"window": 0}}}
+    with pytest.raises(ConfigError, match="variant broken: window=0"):
+        experiments.expand(spec)
+
+
+def tiny_grid(tmp_path: Path) -> Path:
+    spec = {"name": "tiny", "steps": 300, "eval_every": 150, "seeds": 2, "envs": ["lcsac/PointGoal-v0"],
+            "base": {"hidden_sizes": [16, 16], "encoder_hidden": 8, "update_start": 100, "batch_size": 16,
+                     "context_batch_size": 8, "buffer_size": 1000, "context_update_every": 100,
+                     "eval_episodes": 2, "log_every": 50, "checkpoint_every": 100},
+            "variants": {"LC-SAC": {"algo": "lcsac"}, "SAC": {"algo": "sac"}}}
+    path = tmp_path / "tiny.yaml"
+    path.write_text(yaml.safe_dump(spec))
+    return path
+
+
+def test_local_runner_completes_skips_and_resumes(tmp_path, capsys):
+    grid, out = tiny_grid(tmp_path), tmp_path / "results"
+    # one run interrupted the way Ctrl-C does it: stopped at an episode end with a checkpoint
+    runs = experiments.expand(experiments.load(grid))
+    first = runs[0]
+    model = LCSAC(first.config)
+    model._stop.set()
+    model.learn(out=out / first.path, progress=False)
+    assert model.interrupted and experiments.status(out / first.path) == "partial"
+
+    assert main(["run", str(grid), "--out", str(out), "--workers", "2"]) == 0
+    counts = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    assert counts == {"runs": 4, "trained": 3, "resumed": 1, "skipped": 0, "out": str(out)}
+    for r in runs:
+        rows = list(csv.DictReader((out / r.path / "eval.csv").open()))
+        assert [int(row["step"]) for row in rows] == [0, 150, 300]
+        assert checkpoint.load(out / r.path / "checkpoint", with_arrays=False)[1]["complete"]
+    assert yaml.safe_load((out / "experiment.yaml").read_text())["scale"] == 1.0
+
+    assert main(["run", str(grid), "--out", str(out), "--workers", "2"]) == 0
+    counts = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    assert counts["skipped"] == 4 and counts["trained"] == counts["resumed"] == 0
+
+
+def synthetic(results: Path) -> None:
+    """Two variants x 3 seeds with known returns: A = step/100 + seed, B = -seed."""
+    for variant, value in (("A", lambda s, k: s / 100 + k), ("B", lambda s, k: -float(k))):
+        for seed in range(3):
+            d = results / "lcsac_PointGoal-v0" / variant / f"seed{seed}"
+            d.mkdir(parents=True)
+            with (d / "eval.csv").open("w") as f:
+                f.write("step,return_mean,return_std,success_mean,wall_s\n")
+                for step in (0, 100, 200) if seed else (0, 100, 200, 300):  # seed 0 ran further
+                    f.write(f"{step},{value(step, seed)},0,,1\n")
+
+
+def test_plot_draws_the_mean_and_half_std_band_and_the_table_is_right(tmp_path):
+    synthetic(tmp_path)
+    curves = plotting.collect(tmp_path)
+    a = curves["lcsac_PointGoal-v0"]["A"]
+    assert a.steps.tolist() == [0, 100, 200]  # the steps every seed reached
+    np.testing.assert_allclose(a.mean, [1, 2, 3])
+    np.testing.assert_allclose(a.std, np.std([0, 1, 2]))
+    fig = plotting.plot(curves)
+    ax = fig.axes[0]
+    line = next(ln for ln in ax.lines if ln.get_label().startswith("A"))
+    np.testing.assert_allclose(line.get_ydata(), [1, 2, 3])
+    band = ax.collections[0].get_paths()[0].vertices
+    assert np.isclose(band[:, 1].max(), 3 + 0.5 * np.std([0, 1, 2]))
+    assert np.isclose(band[:, 1].min(), 1 - 0.5 * np.std([0, 1, 2]))
+    rows = {r["variant"]: r for r in plotting.summary_rows(curves, threshold=2.5)}
+    assert rows["A"]["final_mean"] == 3 and rows["A"]["auc"] == pytest.approx(2.0)
+    assert rows["A"]["steps_to_threshold"] == 200 and rows["B"]["steps_to_threshold"] is None
+    assert rows["B"]["final_mean"] == pytest.approx(-1.0) and rows["B"]["seeds"] == 3
+
+
+def test_plot_and_summarize_commands_write_their_files(tmp_path, capsys):
+    synthetic(tmp_path)
+    assert main(["plot", str(tmp_path), "--out", str(tmp_path / "fig.png")]) == 0
+    assert (tmp_path / "fig.png").stat().st_size > 0 and (tmp_path / "fig.svg").exists()
+    assert "| lcsac_PointGoal-v0 | A | 3 | 3.000 ± 0.816 | 2.000 | - |" in capsys.readouterr().out
+    assert main(["summarize", str(tmp_path), "--threshold", "2.5"]) == 0
+    assert "| A | 3 | 3.000 ± 0.816 | 2.000 | 200 |" in (tmp_path / "summary.md").read_text()
+    rows = list(csv.DictReader((tmp_path / "summary.csv").open()))
+    assert {r["variant"] for r in rows} == {"A", "B"} and (tmp_path / "summary.png").exists()
+    assert main(["plot", str(tmp_path / "empty")]) == 2
