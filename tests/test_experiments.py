@@ -119,3 +119,16 @@ def test_plot_and_summarize_commands_write_their_files(tmp_path, capsys):
     rows = list(csv.DictReader((tmp_path / "summary.csv").open()))
     assert {r["variant"] for r in rows} == {"A", "B"} and (tmp_path / "summary.png").exists()
     assert main(["plot", str(tmp_path / "empty")]) == 2
+
+
+@pytest.mark.parametrize("algo", ["sb3-td3", "sb3-ppo"])
+def test_an_sb3_baseline_writes_the_cores_eval_csv(algo, tmp_path):
+    out = tmp_path / algo
+    assert main(["train", "--algo", algo, "--steps", "300", "--out", str(out), "--set", "eval_every=150",
+                 "--set", "eval_episodes=2", "--set", "threads=1"]) == 0
+    rows = list(csv.DictReader((out / "eval.csv").open()))
+    assert (out / "eval.csv").read_text().splitlines()[0] == "step,return_mean,return_std,success_mean,wall_s"
+    # PPO finishes its 2048-step rollout before it is evaluated, so it may stop past the budget
+    assert int(rows[0]["step"]) == 0 and int(rows[-1]["step"]) >= 300 and len(rows) >= 2
+    assert all(-100 < float(r["return_mean"]) < 0 for r in rows)
+    assert experiments.status(out) == "complete"

@@ -34,7 +34,7 @@ def build_parser() -> argparse.ArgumentParser:
                                        "tb/ and checkpoint/.",
                            epilog="config fields (set with --set key=value or in --config FILE.yaml):\n"
                                   + describe_fields())
-    train.add_argument("--algo", help="lcsac or sac (default: lcsac)")
+    train.add_argument("--algo", help="lcsac, sac, sb3-ppo, sb3-ddpg, sb3-td3 or sb3-sac (default: lcsac)")
     train.add_argument("--env", help="environment id, see 'lcsac envs' (default: lcsac/PointGoal-v0)")
     train.add_argument("--steps", help="environment steps (default: 100000)")
     train.add_argument("--seed", help="random seed (default: 0)")
@@ -83,6 +83,15 @@ def config_from_args(args: argparse.Namespace) -> Config:
     return Config.from_dict(values, base=config)
 
 
+def make_trainer(config: Config):
+    """LCSAC for lcsac and sac; a Stable-Baselines3 Baseline for sb3-*."""
+    if config.algo.startswith("sb3-"):
+        from lcsac.baselines import Baseline
+
+        return Baseline(config)
+    return LCSAC(config)
+
+
 RUN_FILES = ("config.yaml", "eval.csv", "train.csv", "tb", "checkpoint", "checkpoint.old", "checkpoint.tmp")
 
 
@@ -100,10 +109,10 @@ def _train(args: argparse.Namespace) -> int:
         out = args.resume
     else:
         config = config_from_args(args)
-        model = LCSAC(config)
+        model = make_trainer(config)
         out = args.out
         if out is not None:
-            _prepare_out(out, args.force, model.agent.nbytes())
+            _prepare_out(out, args.force, model.nbytes())
     rows = model.learn(out=out, progress=False if args.quiet else None)
     cfg = model.config
     print(json.dumps({"algo": cfg.algo, "env": cfg.env, "seed": cfg.seed, **rows[-1]}))

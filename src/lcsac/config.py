@@ -35,8 +35,9 @@ class Config:
     """Everything a run needs; `config.yaml` in a run directory is this, fully resolved."""
 
     # --- the run ---
-    algo: str = _opt("lcsac", "algorithm: lcsac (with context) or sac (context off, no encoder)",
-                     choices=("lcsac", "sac"))
+    algo: str = _opt("lcsac", "algorithm: lcsac (with context), sac (context off, no encoder), or a "
+                     "Stable-Baselines3 baseline with its defaults",
+                     choices=("lcsac", "sac", "sb3-ppo", "sb3-ddpg", "sb3-td3", "sb3-sac"))
     env: str = _opt("lcsac/PointGoal-v0", "Gymnasium environment id")
     steps: int = _opt(100_000, "environment steps to train for", low=1)
     seed: int = _opt(0, "seed for torch, numpy, the environments and the action space", low=0)

@@ -108,6 +108,10 @@ def run_one(run_dir: str, config: dict, threads: int) -> str:
         return "skipped"
     if state == "partial":
         model = LCSAC.load(path, resume=True, threads=threads)
+    elif config.algo.startswith("sb3-"):
+        from lcsac.baselines import Baseline
+
+        model = Baseline(config)
     else:
         model = LCSAC(config)
     model.learn(out=path, progress=False)

@@ -61,6 +61,8 @@ class LCSAC:
     def __init__(self, config: Config | None = None, **overrides) -> None:
         config = config or Config()
         self.config = cfg = config.replace(**overrides) if overrides else config
+        if cfg.algo.startswith("sb3-"):
+            raise ConfigError(f"algo={cfg.algo} is a Stable-Baselines3 baseline: use lcsac.baselines.Baseline")
         if cfg.device.startswith("cuda") and not torch.cuda.is_available():
             raise ConfigError(f"device={cfg.device}: CUDA is not available on this machine (use cpu)")
         torch.set_num_threads(cfg.threads or available_cores())
@@ -87,6 +89,10 @@ class LCSAC:
         self._stop = threading.Event()
 
     # ------------------------------------------------------------------ public API
+    def nbytes(self) -> int:
+        """About the size of one checkpoint."""
+        return self.agent.nbytes()
+
     def evaluate(self, episodes: int | None = None) -> dict[str, float | None]:
         return evaluate(self.agent, self.eval_env, episodes or self.config.eval_episodes)
 
