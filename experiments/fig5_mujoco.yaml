@@ -1,4 +1,5 @@
-# Paper Fig. 5: MuJoCo locomotion, LC-SAC vs SAC (PPO, DDPG and TD3 come with the SB3 baselines issue).
+# Paper Fig. 5: MuJoCo locomotion, LC-SAC vs SAC vs PPO, DDPG, TD3 (Stable-Baselines3 defaults; the paper
+# used Spinning Up's defaults). The baselines need: pip install 'lcsac[bench]'.
 name: fig5_mujoco
 steps: 1000000
 eval_every: 10000
@@ -7,3 +8,6 @@ envs: [mujoco/Hopper-v5, mujoco/HalfCheetah-v5, mujoco/Ant-v5, mujoco/Humanoid-v
 variants:
   LC-SAC: {algo: lcsac}
   SAC: {algo: sac}
+  PPO: {algo: sb3-ppo}
+  DDPG: {algo: sb3-ddpg}
+  TD3: {algo: sb3-td3}
