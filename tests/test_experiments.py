@@ -132,3 +132,21 @@ def test_an_sb3_baseline_writes_the_cores_eval_csv(algo, tmp_path):
     assert int(rows[0]["step"]) == 0 and int(rows[-1]["step"]) >= 300 and len(rows) >= 2
     assert all(-100 < float(r["return_mean"]) < 0 for r in rows)
     assert experiments.status(out) == "complete"
+
+
+def eval_rows(path: Path) -> list[dict]:
+    return [{k: v for k, v in row.items() if k != "wall_s"} for row in csv.DictReader(path.open())]
+
+
+def test_the_ray_backend_writes_the_same_run_directories(tmp_path, capsys):
+    pytest.importorskip("ray")
+    grid = tiny_grid(tmp_path)
+    local, remote = tmp_path / "local", tmp_path / "ray"
+    assert main(["run", str(grid), "--out", str(local), "--workers", "2"]) == 0
+    assert main(["run", str(grid), "--out", str(remote), "--workers", "2", "--backend", "ray"]) == 0
+    counts = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    assert counts["trained"] == 4
+    layout = sorted(p.relative_to(local) for p in local.glob("*/*/seed*/eval.csv"))
+    assert layout == sorted(p.relative_to(remote) for p in remote.glob("*/*/seed*/eval.csv")) and len(layout) == 4
+    for rel in layout:  # same seeds, same threads: the same numbers
+        assert eval_rows(local / rel) == eval_rows(remote / rel)

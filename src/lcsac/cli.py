@@ -56,6 +56,9 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--scale", type=float, default=1.0, help="multiply steps and eval_every (default: 1)")
     run.add_argument("--workers", type=int, default=None, help="runs at a time (default: one per core)")
     run.add_argument("--dry-run", action="store_true", help="list the runs and exit")
+    run.add_argument("--backend", choices=["local", "ray"], default="local",
+                     help="local processes, or Ray (a local instance unless --address is given)")
+    run.add_argument("--address", default=None, help="Ray cluster address (with --backend ray)")
 
     for name, what in (("plot", "draw mean ± ½ std curves of a results directory"),
                        ("summarize", "write summary.md, summary.csv and the figure into a results directory")):
@@ -170,7 +173,10 @@ def _run(args: argparse.Namespace) -> int:
     if workers < 1:
         raise ConfigError(f"--workers={workers}: must be >= 1")
     experiments.write_record(spec, args.scale, args.out)
-    counts = experiments.run_local(runs, args.out, workers, cores)
+    if args.backend == "ray":
+        counts = experiments.run_ray(runs, args.out, workers, max(1, cores // workers), args.address)
+    else:
+        counts = experiments.run_local(runs, args.out, workers, cores)
     print(json.dumps({"runs": len(runs), **counts, "out": str(args.out)}))
     return 0
 

@@ -138,6 +138,38 @@ def run_local(runs: list[Run], out: Path, workers: int, cores: int, progress: bo
     return counts
 
 
+def run_ray(runs: list[Run], out: Path, workers: int, cores_per_run: int = 1, address: str | None = None,
+            progress: bool | None = None) -> dict[str, int]:
+    """The same grid on a Ray cluster (`address`), or on a local Ray instance when it is None; the result
+    layout is the same as `run_local`'s. `out` must be reachable from every node (a shared filesystem)."""
+    try:
+        import ray
+    except ImportError:
+        raise ConfigError("--backend ray needs Ray: pip install 'lcsac[ray]'") from None
+    from tqdm import tqdm
+
+    started = not ray.is_initialized()
+    if started:
+        ray.init(address=address, num_cpus=None if address else workers * cores_per_run,
+                 include_dashboard=False, log_to_driver=False)
+    try:
+        remote = ray.remote(num_cpus=cores_per_run)(run_one)
+        todo = [r for r in runs if status(out / r.path) != "complete"]
+        counts = {"trained": 0, "resumed": 0, "skipped": len(runs) - len(todo)}
+        pending = [remote.remote(str((out / r.path).resolve()), r.config.to_dict(), cores_per_run) for r in todo]
+        bar = tqdm(total=len(runs), initial=counts["skipped"], unit="run",
+                   disable=None if progress is None else not progress)
+        while pending:
+            done, pending = ray.wait(pending, num_returns=1)
+            counts[ray.get(done[0])] += 1
+            bar.update(1)
+        bar.close()
+        return counts
+    finally:
+        if started:
+            ray.shutdown()
+
+
 def write_record(spec: dict, scale: float, out: Path) -> None:
     out.mkdir(parents=True, exist_ok=True)
     (out / "experiment.yaml").write_text(yaml.safe_dump({**spec, "scale": scale}, sort_keys=False))
