@@ -10,7 +10,10 @@ from lcsac.agent import Agent
 
 
 def evaluate(agent: Agent, env: gym.Env, episodes: int) -> dict[str, float | None]:
-    """Mean and std of the episode return over `episodes`; `success_mean` is None if the env has none."""
+    """Mean and std of the episode return over `episodes`; `success_mean` is None if the env has none.
+
+    `agent` needs only `history(training)` and `act(obs, context, deterministic)` (the SB3 baselines
+    pass an adapter with no context)."""
     returns, successes = [], []
     for _ in range(episodes):
         obs, _ = env.reset()
