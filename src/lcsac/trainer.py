@@ -303,7 +303,7 @@ class LCSAC:
         return model
 
     def _restore_run(self, state: dict, meta: dict, arrays: dict | None) -> None:
-        torch.set_rng_state(state["torch_rng"])
+        torch.set_rng_state(state["torch_rng"].cpu())  # map_location may have moved it to the GPU
         for key, values in state["stats"].items():
             self._stats[key] = [values]
         rng = meta["rng"]
