@@ -79,3 +79,15 @@ def test_refresh_after_an_encoder_change_equals_recomputing_the_window(mode, tin
     with torch.no_grad():
         pad = encoder(torch.zeros(1, 6 if mode == "window" else 1, 5))[0].mu[0, -1].numpy()
     np.testing.assert_allclose(history.reset(), pad, atol=1e-5)
+
+
+def test_recomputed_contexts_equal_the_stored_ones_while_the_encoder_is_unchanged(tiny):
+    model = LCSAC(tiny(update_start=10_000, steps=300, recompute_context=True, eval_every=10_000))
+    model.learn()
+    agent = model.agent
+    slots = np.arange(len(agent.rl_buffer))
+    c, c_next = agent.recompute_contexts(slots)
+    np.testing.assert_allclose(c.numpy(), agent.rl_buffer.context[slots], atol=1e-5)
+    np.testing.assert_allclose(c_next.numpy(), agent.rl_buffer.next_context[slots], atol=1e-5)
+    stats = agent.update_rl()  # and a SAC update on recomputed contexts runs
+    assert torch.isfinite(stats["loss_q"])

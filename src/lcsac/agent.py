@@ -77,10 +77,22 @@ class Agent:
         return torch.as_tensor(x, device=self.device)
 
     def update_rl(self) -> dict[str, Tensor]:
-        """Phase 2: one SAC update on a uniform D_rl mini-batch."""
-        b = self.rl_buffer.sample(self.config.batch_size, self.rng)
-        return self.sac.update(Batch(*(self._tensor(x) for x in (b.context, b.obs, b.act, b.rew,
-                                                                  b.next_context, b.next_obs, b.terminated))))
+        """Phase 2: one SAC update on a uniform D_rl mini-batch (contexts as stored, by default)."""
+        slots = self.rl_buffer.sample_slots(self.config.batch_size, self.rng)
+        b = self.rl_buffer.batch(slots)
+        batch = Batch(*(self._tensor(x) for x in (b.context, b.obs, b.act, b.rew, b.next_context, b.next_obs,
+                                                  b.terminated)))
+        if self.config.recompute_context and self.encoder is not None:
+            batch.context, batch.next_context = self.recompute_contexts(slots)
+        return self.sac.update(batch)
+
+    @torch.no_grad()
+    def recompute_contexts(self, slots: np.ndarray) -> tuple[Tensor, Tensor]:
+        """c and c' of D_rl slots from D_c's windows with the current encoder (the two buffers share slots)."""
+        length = self.config.window
+        seq = self._tensor(self.context_buffer.windows(slots, length, 1, "window").seq)
+        contexts = self.encoder(torch.cat([seq[:, :length], seq[:, 1:]]))[0].mu[:, -1]
+        return contexts[: len(slots)], contexts[len(slots):]
 
     def update_encoder(self, windows: WindowBatch | None = None) -> dict[str, Tensor]:
         """Phase 3: one step on J_q(ω) = L_CP + β1·L_critic + β2·KL(q(c|e) ‖ N(0, I)) (eq. 5)."""

@@ -75,6 +75,8 @@ class Config:
     beta_critic: float = _opt(0.0, "beta_1: weight of the critic loss in the encoder objective", low=0)
     beta_kl: float = _opt(0.0, "beta_2: weight of KL(q(c|e) || N(0, I)) (probabilistic context)", low=0)
     freeze_encoder: bool = _opt(False, "never train the encoder (reproduces the authors' released code)")
+    recompute_context: bool = _opt(False, "recompute c and c' of each SAC batch with the current encoder "
+                                   "(window mode; the paper found it unstable, so off by default)")
     encoder_hidden: int = _opt(128, "width of the encoder's Linear-LSTM-Linear layers", low=1)
     context_batch_size: int = _opt(128, "N: windows per encoder update (InfoNCE batch)", low=2)
     context_update_every: int = _opt(5000, "N_c: run encoder updates every this many env steps", low=1)
@@ -104,6 +106,8 @@ class Config:
                               f"context_batch_size ({max(self.batch_size, self.context_batch_size)})")
             if self.autotune_alpha and self.alpha <= 0:
                 errors.append(f"alpha={self.alpha}: autotune_alpha needs an initial alpha > 0")
+            if self.recompute_context and self.context_mode != "window":
+                errors.append("recompute_context=True: needs context_mode=window")
             if self.beta_kl > 0 and self.context_type != "probabilistic":
                 errors.append(f"beta_kl={self.beta_kl}: the KL term needs context_type=probabilistic")
         if errors:
