@@ -46,6 +46,15 @@ def _sb3_class(algo: str):
     return {"sb3-ppo": sb3.PPO, "sb3-ddpg": sb3.DDPG, "sb3-td3": sb3.TD3, "sb3-sac": sb3.SAC}[algo]
 
 
+def make_trainer(config: Config):
+    """The trainer for `config.algo`: `LCSAC` for lcsac and sac, a `Baseline` for sb3-*."""
+    if config.algo in SB3_ALGOS:
+        return Baseline(config)
+    from lcsac.trainer import LCSAC
+
+    return LCSAC(config)
+
+
 class Baseline:
     """Train an SB3 algorithm in chunks of `eval_every` steps, evaluating after each chunk."""
 

@@ -12,6 +12,7 @@ import shutil
 import sys
 from pathlib import Path
 
+from lcsac.baselines import make_trainer
 from lcsac.checkpoint import CheckpointError
 from lcsac.config import Config, ConfigError, describe_fields
 from lcsac.envs import EnvError, describe
@@ -84,15 +85,6 @@ def config_from_args(args: argparse.Namespace) -> Config:
               for k, v in direct.items()}
     values.update(Config.parse_assignment(text) for text in args.set)
     return Config.from_dict(values, base=config)
-
-
-def make_trainer(config: Config):
-    """LCSAC for lcsac and sac; a Stable-Baselines3 Baseline for sb3-*."""
-    if config.algo.startswith("sb3-"):
-        from lcsac.baselines import Baseline
-
-        return Baseline(config)
-    return LCSAC(config)
 
 
 RUN_FILES = ("config.yaml", "eval.csv", "train.csv", "tb", "checkpoint", "checkpoint.old", "checkpoint.tmp")

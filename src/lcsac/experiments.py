@@ -99,6 +99,7 @@ def status(run_dir: Path) -> str:
 
 def run_one(run_dir: str, config: dict, threads: int) -> str:
     """Train (or resume) one run in its own process; returns its final status."""
+    from lcsac.baselines import make_trainer
     from lcsac.trainer import LCSAC
 
     path = Path(run_dir)
@@ -106,28 +107,26 @@ def run_one(run_dir: str, config: dict, threads: int) -> str:
     state = status(path)
     if state == "complete":
         return "skipped"
-    if state == "partial":
-        model = LCSAC.load(path, resume=True, threads=threads)
-    elif config.algo.startswith("sb3-"):
-        from lcsac.baselines import Baseline
-
-        model = Baseline(config)
-    else:
-        model = LCSAC(config)
+    model = LCSAC.load(path, resume=True, threads=threads) if state == "partial" else make_trainer(config)
     model.learn(out=path, progress=False)
     return "resumed" if state == "partial" else "trained"
 
 
-def run_local(runs: list[Run], out: Path, workers: int, cores: int, progress: bool | None = None) -> dict[str, int]:
-    """Run the grid `workers` at a time in local processes, each with cores // workers torch threads."""
+def _plan(runs: list[Run], out: Path, progress: bool | None):
+    """The runs still to do, the counts so far (complete runs are skipped) and a progress bar over all."""
     from tqdm import tqdm
 
-    threads = max(1, cores // workers)
-    counts = {"trained": 0, "resumed": 0, "skipped": 0}
     todo = [r for r in runs if status(out / r.path) != "complete"]
-    counts["skipped"] = len(runs) - len(todo)
-    bar = tqdm(total=len(runs), initial=counts["skipped"], unit="run", disable=None if progress is None else
-               not progress)
+    counts = {"trained": 0, "resumed": 0, "skipped": len(runs) - len(todo)}
+    bar = tqdm(total=len(runs), initial=counts["skipped"], unit="run",
+               disable=None if progress is None else not progress)
+    return todo, counts, bar
+
+
+def run_local(runs: list[Run], out: Path, workers: int, cores: int, progress: bool | None = None) -> dict[str, int]:
+    """Run the grid `workers` at a time in local processes, each with cores // workers torch threads."""
+    threads = max(1, cores // workers)
+    todo, counts, bar = _plan(runs, out, progress)
     ctx = multiprocessing.get_context("spawn")
     with concurrent.futures.ProcessPoolExecutor(max_workers=workers, mp_context=ctx) as pool:
         futures = [pool.submit(run_one, str(out / r.path), r.config.to_dict(), threads) for r in todo]
@@ -146,7 +145,6 @@ def run_ray(runs: list[Run], out: Path, workers: int, cores_per_run: int = 1, ad
         import ray
     except ImportError:
         raise ConfigError("--backend ray needs Ray: pip install 'lcsac[ray]'") from None
-    from tqdm import tqdm
 
     started = not ray.is_initialized()
     if started:
@@ -154,11 +152,8 @@ def run_ray(runs: list[Run], out: Path, workers: int, cores_per_run: int = 1, ad
                  include_dashboard=False, log_to_driver=False)
     try:
         remote = ray.remote(num_cpus=cores_per_run)(run_one)
-        todo = [r for r in runs if status(out / r.path) != "complete"]
-        counts = {"trained": 0, "resumed": 0, "skipped": len(runs) - len(todo)}
+        todo, counts, bar = _plan(runs, out, progress)
         pending = [remote.remote(str((out / r.path).resolve()), r.config.to_dict(), cores_per_run) for r in todo]
-        bar = tqdm(total=len(runs), initial=counts["skipped"], unit="run",
-                   disable=None if progress is None else not progress)
         while pending:
             done, pending = ray.wait(pending, num_returns=1)
             counts[ray.get(done[0])] += 1
