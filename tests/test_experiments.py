@@ -132,6 +132,8 @@ def test_an_sb3_baseline_writes_the_cores_eval_csv(algo, tmp_path):
     assert int(rows[0]["step"]) == 0 and int(rows[-1]["step"]) >= 300 and len(rows) >= 2
     assert all(-100 < float(r["return_mean"]) < 0 for r in rows)
     assert experiments.status(out) == "complete"
+    state, meta, _ = checkpoint.load(out / "checkpoint")  # tensors only, read with weights_only=True
+    assert state["policy"] and meta["baseline"] == algo
 
 
 def eval_rows(path: Path) -> list[dict]:

@@ -9,7 +9,6 @@ baseline runs cannot be resumed.
 
 from __future__ import annotations
 
-import json
 import time
 from pathlib import Path
 
@@ -102,10 +101,7 @@ class Baseline:
                 logger.train_row(self.step, {"steps_per_s": self.step / (time.perf_counter() - start)})
         if logger:
             weights = {k: v.detach().cpu() for k, v in self.model.policy.state_dict().items()}
-            (out / "checkpoint").mkdir(exist_ok=True)
-            torch.save({"policy": weights}, out / "checkpoint" / "sb3_policy.pt")
-            meta = {"format_version": checkpoint.FORMAT_VERSION, "step": self.step, "complete": True,
-                    "config": cfg.to_dict(), "baseline": cfg.algo}
-            (out / "checkpoint" / "meta.json").write_text(json.dumps(meta))
+            checkpoint.save(out / "checkpoint", {"policy": weights},  # the same atomic, pickle-free format
+                            {"step": self.step, "complete": True, "config": cfg.to_dict(), "baseline": cfg.algo})
             logger.close()
         return self.eval_history
