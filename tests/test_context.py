@@ -89,5 +89,5 @@ def test_recomputed_contexts_equal_the_stored_ones_while_the_encoder_is_unchange
     c, c_next = agent.recompute_contexts(slots)
     np.testing.assert_allclose(c.numpy(), agent.rl_buffer.context[slots], atol=1e-5)
     np.testing.assert_allclose(c_next.numpy(), agent.rl_buffer.next_context[slots], atol=1e-5)
-    stats = agent.update_rl()  # and a SAC update on recomputed contexts runs
+    stats = agent.update_rl()[0]  # and a SAC update on recomputed contexts runs
     assert torch.isfinite(stats["loss_q"])

@@ -4,6 +4,7 @@ gradients, heads on anchors only) match straightforward reference updates on the
 import copy
 
 import numpy as np
+import pytest
 import torch
 import torch.nn.functional as F
 from torch import nn
@@ -11,6 +12,7 @@ from torch import nn
 from lcsac.agent import Agent
 from lcsac.config import Config
 from lcsac.envs import make
+from lcsac.fused import FusedUpdate
 from lcsac.sac import SAC, Batch
 
 
@@ -31,10 +33,12 @@ def critic_modules(twin) -> list[nn.Sequential]:
     return nets
 
 
-def test_sac_update_matches_a_straightforward_reference():
+@pytest.mark.parametrize("path", ["fused", "autograd"])
+def test_sac_update_matches_a_straightforward_reference(path):
     torch.manual_seed(0)
     sac = SAC(5, 2, 3, -2 * np.ones(2), 2 * np.ones(2), hidden_sizes=[32, 32], lr=1e-3, gamma=0.99, tau=0.05,
               alpha=0.2, autotune_alpha=False)
+    update = FusedUpdate(sac) if path == "fused" else sac.update
     q, q_target = critic_modules(sac.critic), critic_modules(sac.critic_target)
     actor = copy.deepcopy(sac.actor)
     q_opt = torch.optim.Adam([p for net in q for p in net.parameters()], lr=1e-3, foreach=False)
@@ -45,7 +49,7 @@ def test_sac_update_matches_a_straightforward_reference():
                   torch.randn(64, generator=g), torch.randn(64, 3, generator=g), torch.randn(64, 5, generator=g),
                   (torch.rand(64, generator=g) < 0.2).float())
         torch.manual_seed(100 + step)
-        sac.update(b)
+        update(b)
 
         torch.manual_seed(100 + step)  # the reference, as a textbook would write it
         with torch.no_grad():
@@ -76,6 +80,45 @@ def test_sac_update_matches_a_straightforward_reference():
             for k, layer in enumerate(twin.layers):
                 torch.testing.assert_close(layer.weight[i].t(), net[2 * k].weight, atol=1e-5, rtol=0)
                 torch.testing.assert_close(layer.bias[i, 0], net[2 * k].bias, atol=1e-5, rtol=0)
+
+
+@pytest.mark.parametrize(("context_dim", "hidden", "autotune"), [(0, [16], True), (4, [24, 16, 8], True),
+                                                                (2, [32, 32], False)])
+def test_fused_sac_update_equals_the_autograd_one(context_dim, hidden, autotune):
+    """Same parameters, optimiser moments, alpha and statistics over several steps, for any depth and width."""
+    torch.manual_seed(0)
+    low, high = np.array([-1.0, 0.0, -3.0]), np.array([1.0, 2.0, 1.0])  # asymmetric bounds: scale and bias matter
+    fused = SAC(6, 3, context_dim, low, high, hidden_sizes=hidden, lr=3e-3, gamma=0.9, tau=0.1, alpha=0.3,
+                autotune_alpha=autotune)
+    plain = copy.deepcopy(fused)
+    for name in ("q_optimizer", "pi_optimizer", "alpha_optimizer"):  # deepcopy's optimisers point at the old params
+        if getattr(fused, name) is not None:
+            params = [dict(plain.named_parameters())[n] for n, p in fused.named_parameters()
+                      if any(p is q for q in getattr(fused, name).param_groups[0]["params"])]
+            setattr(plain, name, torch.optim.Adam(params, lr=3e-3, fused=True))
+    plain._params, plain._target_params = list(plain.critic.parameters()), list(plain.critic_target.parameters())
+    update = FusedUpdate(fused)
+    g = torch.Generator().manual_seed(1)
+    for step in range(6):
+        b = Batch(torch.randn(48, context_dim, generator=g), torch.randn(48, 6, generator=g),
+                  torch.rand(48, 3, generator=g) * 2 - 1, torch.randn(48, generator=g),
+                  torch.randn(48, context_dim, generator=g), torch.randn(48, 6, generator=g),
+                  (torch.rand(48, generator=g) < 0.3).float())
+        torch.manual_seed(step)
+        mine = update(b)
+        torch.manual_seed(step)
+        ref = plain.update(b)
+        for key in ref:
+            torch.testing.assert_close(mine[key], ref[key], atol=1e-5, rtol=1e-5)
+    for (name, p), q in zip(fused.state_dict().items(), plain.state_dict().values(), strict=True):
+        torch.testing.assert_close(p, q, atol=1e-5, rtol=0, msg=name)
+    for name in ("q_optimizer", "pi_optimizer"):
+        for sp, sq in zip(getattr(fused, name).state.values(), getattr(plain, name).state.values(), strict=True):
+            torch.testing.assert_close(sp["exp_avg"], sq["exp_avg"], atol=1e-6, rtol=0)
+            torch.testing.assert_close(sp["step"], sq["step"])
+    if autotune:
+        assert fused.log_alpha.item() != pytest.approx(np.log(0.3))  # alpha moved, and equally in both
+    assert all(p.grad is None for p in fused.parameters())  # the fused path leaves .grad alone
 
 
 def test_encoder_update_matches_a_straightforward_reference():

@@ -146,10 +146,10 @@ def test_nan_loss_stops_the_run(tiny, tmp_path):
     model = LCSAC(tiny(steps=1000, checkpoint_every=200, update_start=100))
     real = model.agent.update_rl
 
-    def poisoned():
-        stats = real()
+    def poisoned(updates):
+        stats = real(updates)
         if model.step >= 450:
-            stats["loss_q"] = torch.tensor(float("nan"))
+            stats[-1]["loss_q"] = torch.tensor(float("nan"))
         return stats
 
     model.agent.update_rl = poisoned

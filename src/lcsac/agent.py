@@ -16,6 +16,7 @@ from lcsac.config import Config
 from lcsac.context import ContextHistory
 from lcsac.contrastive import InfoNCE
 from lcsac.encoder import ContextEncoder
+from lcsac.fused import FusedUpdate
 from lcsac.sac import SAC, Batch
 
 
@@ -34,6 +35,7 @@ class Agent:
         self.sac = SAC(self.obs_dim, self.act_dim, self.context_dim, action_space.low, action_space.high,
                        hidden_sizes=cfg.hidden_sizes, lr=cfg.lr, gamma=cfg.gamma, tau=cfg.tau,
                        alpha=cfg.alpha, autotune_alpha=cfg.autotune_alpha).to(self.device)
+        self._sac_update = FusedUpdate(self.sac) if cfg.sac_update == "fused" else self.sac.update
         self.rl_buffer = RLBuffer(cfg.buffer_size, self.obs_dim, self.act_dim, self.context_dim)
 
         self.encoder: ContextEncoder | None = None
@@ -76,15 +78,24 @@ class Agent:
     def _tensor(self, x: np.ndarray) -> Tensor:
         return torch.as_tensor(x, device=self.device)
 
-    def update_rl(self) -> dict[str, Tensor]:
-        """Phase 2: one SAC update on a uniform D_rl mini-batch (contexts as stored, by default)."""
-        slots = self.rl_buffer.sample_slots(self.config.batch_size, self.rng)
+    def update_rl(self, updates: int = 1) -> list[dict[str, Tensor]]:
+        """Phase 2: `updates` SAC steps, each on a uniform D_rl mini-batch (contexts as stored, by default).
+
+        The whole burst's mini-batches are drawn and gathered at once (one copy to the device), in the
+        order the steps would draw them one by one.
+        """
+        size = self.config.batch_size
+        slots = self.rl_buffer.sample_slots(updates * size, self.rng).reshape(updates, size)
         b = self.rl_buffer.batch(slots)
-        batch = Batch(*(self._tensor(x) for x in (b.context, b.obs, b.act, b.rew, b.next_context, b.next_obs,
-                                                  b.terminated)))
-        if self.config.recompute_context and self.encoder is not None:
-            batch.context, batch.next_context = self.recompute_contexts(slots)
-        return self.sac.update(batch)
+        arrays = [self._tensor(x) for x in (b.context, b.obs, b.act, b.rew, b.next_context, b.next_obs,
+                                            b.terminated)]
+        stats = []
+        for i in range(updates):
+            batch = Batch(*(x[i] for x in arrays))
+            if self.config.recompute_context and self.encoder is not None:
+                batch.context, batch.next_context = self.recompute_contexts(slots[i])
+            stats.append(self._sac_update(batch))
+        return stats
 
     @torch.no_grad()
     def recompute_contexts(self, slots: np.ndarray) -> tuple[Tensor, Tensor]:

@@ -57,6 +57,8 @@ class Config:
     update_start: int = _opt(2000, "random actions and no updates for this many steps", low=0)
     rl_update_every: int = _opt(50, "N_rl: run SAC updates every this many env steps", low=1)
     rl_updates_per_step: float = _opt(1.0, "SAC updates per env step in each burst", low=0, low_open=True)
+    sac_update: str = _opt("fused", "fused: hand-written gradients (same numbers, faster); autograd: the "
+                           "readable reference", choices=("fused", "autograd"))
 
     # --- context encoder and contrastive loss (paper eqs. 4-5) ---
     context_dim: int = _opt(5, "d: context vector size", low=1)

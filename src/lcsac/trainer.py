@@ -174,7 +174,7 @@ class LCSAC:
         if self.step < cfg.update_start:
             return
         if self.step % cfg.rl_update_every == 0:
-            burst = [agent.update_rl() for _ in range(cfg.burst(cfg.rl_update_every, cfg.rl_updates_per_step))]
+            burst = agent.update_rl(cfg.burst(cfg.rl_update_every, cfg.rl_updates_per_step))
             self._collect(burst)
         train_encoder = self.history is not None and not cfg.freeze_encoder
         if train_encoder and self.step % cfg.context_update_every == 0:
