@@ -2,6 +2,7 @@
 gradients, heads on anchors only) match straightforward reference updates on the same batch and seed."""
 
 import copy
+import shutil
 
 import numpy as np
 import pytest
@@ -82,9 +83,13 @@ def test_sac_update_matches_a_straightforward_reference(path):
                 torch.testing.assert_close(layer.bias[i, 0], net[2 * k].bias, atol=1e-5, rtol=0)
 
 
-@pytest.mark.parametrize(("context_dim", "hidden", "autotune"), [(0, [16], True), (4, [24, 16, 8], True),
-                                                                (2, [32, 32], False)])
-def test_fused_sac_update_equals_the_autograd_one(context_dim, hidden, autotune):
+@pytest.mark.parametrize(("context_dim", "hidden", "autotune", "compiled"), [
+    (0, [16], True, False), (4, [24, 16, 8], True, False), (2, [32, 32], False, False),
+    pytest.param(2, [32, 32], True, True, marks=pytest.mark.skipif(shutil.which("g++") is None and
+                                                                    shutil.which("cc") is None,
+                                                                    reason="torch.compile needs a C++ compiler")),
+])
+def test_fused_sac_update_equals_the_autograd_one(context_dim, hidden, autotune, compiled):
     """Same parameters, optimiser moments, alpha and statistics over several steps, for any depth and width."""
     torch.manual_seed(0)
     low, high = np.array([-1.0, 0.0, -3.0]), np.array([1.0, 2.0, 1.0])  # asymmetric bounds: scale and bias matter
@@ -97,7 +102,7 @@ def test_fused_sac_update_equals_the_autograd_one(context_dim, hidden, autotune)
                       if any(p is q for q in getattr(fused, name).param_groups[0]["params"])]
             setattr(plain, name, torch.optim.Adam(params, lr=3e-3, fused=True))
     plain._params, plain._target_params = list(plain.critic.parameters()), list(plain.critic_target.parameters())
-    update = FusedUpdate(fused)
+    update = FusedUpdate(fused, compile=compiled)
     g = torch.Generator().manual_seed(1)
     for step in range(6):
         b = Batch(torch.randn(48, context_dim, generator=g), torch.randn(48, 6, generator=g),
@@ -119,6 +124,7 @@ def test_fused_sac_update_equals_the_autograd_one(context_dim, hidden, autotune)
     if autotune:
         assert fused.log_alpha.item() != pytest.approx(np.log(0.3))  # alpha moved, and equally in both
     assert all(p.grad is None for p in fused.parameters())  # the fused path leaves .grad alone
+    assert update.compiled == compiled  # and compiling really happened (no silent fallback)
 
 
 def test_encoder_update_matches_a_straightforward_reference():
@@ -149,3 +155,31 @@ def test_encoder_update_matches_a_straightforward_reference():
     for mine, ref in zip(agent.encoder.parameters(), encoder.parameters(), strict=True):
         torch.testing.assert_close(mine, ref, atol=1e-5, rtol=0)
     torch.testing.assert_close(agent.infonce.W, W, atol=1e-5, rtol=0)
+
+
+def test_a_failing_compile_warns_once_and_gives_the_uncompiled_numbers(monkeypatch):
+    def broken_compile(fn, **kwargs):
+        def run(*args):
+            raise RuntimeError("no C++ compiler found")
+        return run
+
+    monkeypatch.setattr(torch, "compile", broken_compile)
+    torch.manual_seed(0)
+    sac = SAC(4, 2, 0, -np.ones(2), np.ones(2), hidden_sizes=[16, 16], lr=1e-3, gamma=0.99, tau=0.05, alpha=0.2,
+              autotune_alpha=False)
+    twin = copy.deepcopy(sac)
+    twin.q_optimizer = torch.optim.Adam(twin.critic.parameters(), lr=1e-3, fused=True)
+    twin.pi_optimizer = torch.optim.Adam(twin.actor.parameters(), lr=1e-3, fused=True)
+    twin._params, twin._target_params = list(twin.critic.parameters()), list(twin.critic_target.parameters())
+    compiled, plain = FusedUpdate(sac, compile=True), FusedUpdate(twin)
+    g = torch.Generator().manual_seed(2)
+    b = Batch(torch.zeros(32, 0), torch.randn(32, 4, generator=g), torch.rand(32, 2, generator=g) * 2 - 1,
+              torch.randn(32, generator=g), torch.zeros(32, 0), torch.randn(32, 4, generator=g), torch.zeros(32))
+    torch.manual_seed(5)
+    with pytest.warns(RuntimeWarning, match="no C.. compiler found.*running it uncompiled"):
+        mine = compiled(b)
+    torch.manual_seed(5)
+    ref = plain(b)
+    assert not compiled.compiled
+    for key in ref:
+        torch.testing.assert_close(mine[key], ref[key])

@@ -35,7 +35,8 @@ class Agent:
         self.sac = SAC(self.obs_dim, self.act_dim, self.context_dim, action_space.low, action_space.high,
                        hidden_sizes=cfg.hidden_sizes, lr=cfg.lr, gamma=cfg.gamma, tau=cfg.tau,
                        alpha=cfg.alpha, autotune_alpha=cfg.autotune_alpha).to(self.device)
-        self._sac_update = FusedUpdate(self.sac) if cfg.sac_update == "fused" else self.sac.update
+        self._sac_update = (FusedUpdate(self.sac, compile=cfg.compile) if cfg.sac_update == "fused"
+                            else self.sac.update)
         self.rl_buffer = RLBuffer(cfg.buffer_size, self.obs_dim, self.act_dim, self.context_dim)
 
         self.encoder: ContextEncoder | None = None

@@ -59,6 +59,8 @@ class Config:
     rl_updates_per_step: float = _opt(1.0, "SAC updates per env step in each burst", low=0, low_open=True)
     sac_update: str = _opt("fused", "fused: hand-written gradients (same numbers, faster); autograd: the "
                            "readable reference", choices=("fused", "autograd"))
+    compile: bool = _opt(False, "torch.compile the fused SAC update: about 20% faster on CPU, about 5 s to "
+                         "compile, needs a C++ compiler (without one: a warning, then uncompiled)")
 
     # --- context encoder and contrastive loss (paper eqs. 4-5) ---
     context_dim: int = _opt(5, "d: context vector size", low=1)
@@ -110,6 +112,8 @@ class Config:
                 errors.append(f"alpha={self.alpha}: autotune_alpha needs an initial alpha > 0")
             if self.recompute_context and self.context_mode != "window":
                 errors.append("recompute_context=True: needs context_mode=window")
+            if self.compile and self.sac_update != "fused":
+                errors.append("compile=True: compiles the fused update; needs sac_update=fused")
             if self.beta_kl > 0 and self.context_type != "probabilistic":
                 errors.append(f"beta_kl={self.beta_kl}: the KL term needs context_type=probabilistic")
         if errors:

@@ -7,13 +7,17 @@ Adam optimisers step them. It also runs the actor once on [s'; s] (the actor doe
 target and the policy step) and skips every gradient nobody uses: no input gradients for the first layers,
 no critic weight-gradients in the policy step, only the action columns of the critic's input gradient.
 
+With `compile=True` the two phases (policy evaluation, policy improvement) go through `torch.compile`,
+which fuses their pointwise operations around the same matrix products (about 20 % faster on 2 CPU
+cores, about 5 s to compile, and a C++ compiler needed; without one it warns and runs uncompiled).
 `tests/test_equivalence.py` checks that it gives the parameters of `SAC.update` and of a textbook
-reference to 1e-5. Config `sac_update=autograd` selects the readable version instead.
+reference to 1e-5, compiled or not. Config `sac_update=autograd` selects the readable version instead.
 """
 
 from __future__ import annotations
 
 import math
+import warnings
 
 import torch
 from torch import Tensor
@@ -26,36 +30,65 @@ _relu_backward = torch.ops.aten.threshold_backward  # grad * (h > 0), from the R
 class FusedUpdate:
     """Callable like `SAC.update`; shares (does not copy) the SAC module's parameters and optimisers."""
 
-    def __init__(self, sac: SAC) -> None:
+    def __init__(self, sac: SAC, compile: bool = False) -> None:
         self.sac = sac
         actor = sac.actor
         self.trunk = [m for m in actor.trunk if isinstance(m, torch.nn.Linear)]
         self.heads = [actor.mean, actor.log_std]
         self.critic = list(sac.critic.layers)
         self.target = list(sac.critic_target.layers)
-        # Gradients are written in place into these, and handed to Adam directly (p.grad stays untouched).
-        self.grad = {p: torch.zeros_like(p) for p in [*actor.parameters(), *sac.critic.parameters(), sac.log_alpha]}
         for opt in (sac.q_optimizer, sac.pi_optimizer, sac.alpha_optimizer):
             if opt is not None:
                 group = opt.param_groups[0]
                 assert group["fused"] and not group["amsgrad"] and group["weight_decay"] == 0, "plain fused Adam"
+        self.evaluation, self.improvement = self._policy_evaluation, self._policy_improvement
+        self.compiled = compile
+        if compile:  # the two phases hold every matrix product and pointwise op; Adam stays outside
+            self.evaluation = torch.compile(self._policy_evaluation, dynamic=False)
+            self.improvement = torch.compile(self._policy_improvement, dynamic=False)
 
     # ------------------------------------------------------------------ the step
     @torch.no_grad()  # no autograd graph at all: every gradient below is explicit
     def __call__(self, b: Batch) -> dict[str, Tensor]:
-        sac, actor = self.sac, self.sac.actor
-        n_batch = b.obs.shape[0]
+        sac = self.sac
+        n_batch, act_dim = b.act.shape
         alpha = sac.alpha
-        w = alpha / n_batch  # dJ_pi / d log pi per sample
-
-        # The actor on [s'; s] at once: a' for the TD target, a_pi for the policy step.
-        x_pi = torch.cat([torch.cat([b.next_obs, b.next_context], 1),
-                          torch.cat([b.obs, b.context], 1)])
-        h_pi = self._trunk_forward(x_pi)
-        mean, raw = (torch.addmm(head.bias, h_pi[-1], head.weight.t()) for head in self.heads)
-        eps = torch.empty_like(mean)
+        eps = b.act.new_empty(2 * n_batch, act_dim)  # noise for a' ~ π(s') and a ~ π(s)
         eps[:n_batch].normal_()  # the draws of SAC.update, in its order
         eps[n_batch:].normal_()
+
+        loss_q, critic_grads, saved = self._run("evaluation", b.context, b.obs, b.act, b.rew, b.next_context,
+                                                b.next_obs, b.terminated, eps, alpha)
+        _adam_step(sac.q_optimizer, critic_grads)
+        loss_pi, actor_grads, q_pi, log_pi = self._run("improvement", b.context, b.obs, eps, alpha, *saved)
+        _adam_step(sac.pi_optimizer, actor_grads)
+        if sac.alpha_optimizer is not None:  # J(α) = −mean(log α (log π + H̄)), gradient in closed form
+            _adam_step(sac.alpha_optimizer, [-(log_pi + sac.target_entropy).mean()])
+        torch._foreach_lerp_(sac._target_params, sac._params, sac.tau)  # φ̄ ← τ φ + (1 − τ) φ̄
+        return {"loss_q": loss_q, "loss_pi": loss_pi, "alpha": sac.alpha, "q_mean": q_pi.mean(),
+                "entropy": -log_pi.mean()}
+
+    def _run(self, phase: str, *args):
+        """Run a phase, compiled if asked; if compiling fails (no C++ compiler, an unsupported setup),
+        warn once and go on uncompiled: the phases are pure functions, so nothing is half done."""
+        try:
+            return getattr(self, phase)(*args)
+        except Exception as err:
+            if not self.compiled:
+                raise
+            warnings.warn(f"torch.compile of the SAC update failed ({type(err).__name__}: {str(err)[:200]}); "
+                          "running it uncompiled (same numbers, slower)", RuntimeWarning, stacklevel=3)
+            self.compiled = False
+            self.evaluation, self.improvement = self._policy_evaluation, self._policy_improvement
+            return getattr(self, phase)(*args)
+
+    def _policy_evaluation(self, context, obs, act, rew, next_context, next_obs, terminated, eps, alpha):
+        """J_Q and its critic gradients (eqs. 6-7), with the actor run once on [s'; s] (it does not change
+        before the policy step): Q_hat = r + γ(1 − d)(min_i Q̄_i(s', a') − α log π(a'|s'))."""
+        actor, n_batch = self.sac.actor, obs.shape[0]
+        x_pi = torch.cat([torch.cat([next_obs, next_context], 1), torch.cat([obs, context], 1)])
+        h_pi = self._trunk_forward(x_pi)
+        mean, raw = (torch.addmm(head.bias, h_pi[-1], head.weight.t()) for head in self.heads)
         squashed = torch.tanh(raw)
         log_std = LOG_STD_MIN + 0.5 * (LOG_STD_MAX - LOG_STD_MIN) * (squashed + 1)
         std = log_std.exp()
@@ -65,43 +98,35 @@ class FusedUpdate:
         log_pi = (-0.5 * eps * eps - log_std).sum(1) - 0.5 * math.log(2 * math.pi) * y.shape[1]
         log_pi = log_pi - jacobian.log().sum(1)
         act_pi = y * actor.act_scale + actor.act_bias
-        next_act, act = act_pi[:n_batch], act_pi[n_batch:]
-        next_log_pi, log_pi_s = log_pi[:n_batch], log_pi[n_batch:]
 
-        # Soft policy evaluation (eqs. 6-7): Q_hat = r + γ(1 − d)(min_i Q̄_i(s', a') − α log π(a'|s')).
-        x_next = torch.cat([b.next_obs, b.next_context, next_act], 1)
+        x_next = torch.cat([next_obs, next_context, act_pi[:n_batch]], 1)
         q_next = self._critic_forward(self.target, x_next)[0].min(0).values
-        target = b.rew + sac.gamma * (1.0 - b.terminated) * (q_next - alpha * next_log_pi)
-        x = torch.cat([b.obs, b.context, b.act], 1)
-        q, h_q = self._critic_forward(self.critic, x)
+        target = rew + self.sac.gamma * (1.0 - terminated) * (q_next - alpha * log_pi[:n_batch])
+        q, h_q = self._critic_forward(self.critic, torch.cat([obs, context, act], 1))
         error = q - target  # [2, B]; J_Q = Σ_i ½ mean_b error², so dJ_Q/dq = error / B
         loss_q = 0.5 * (error * error).mean(1).sum()
-        self._critic_backward(h_q, (error / n_batch).unsqueeze(-1))
-        _adam_step(sac.q_optimizer, self.grad)
+        grads = self._critic_backward(h_q, (error / n_batch).unsqueeze(-1))
+        s = slice(n_batch, None)  # the policy step's rows of the [s'; s] batch
+        saved = ([h[s] for h in h_pi], x_pi[s], act_pi[s], y[s], one_minus_y2[s], jacobian[s], std[s],
+                 squashed[s], log_pi[s])
+        return loss_q, grads, saved
 
-        # Soft policy improvement (eq. 8): J_π = mean_b(α log π(a|s) − min_i Q_i(s, a)), with the new critics.
-        x_act = torch.cat([b.obs, b.context, act], 1)
-        q_pi_all, h_act = self._critic_forward(self.critic, x_act)
+    def _policy_improvement(self, context, obs, eps, alpha, h_pi, x_pi, act, y, one_minus_y2, jacobian, std,
+                            squashed, log_pi):
+        """J_π = mean_b(α log π(a|s) − min_i Q_i(s, a)) with the updated critics (eq. 8), and its actor
+        gradients by the chain rule through a = scale·tanh(mean + σ·ε) + bias."""
+        n_batch, scale = obs.shape[0], self.sac.actor.act_scale
+        w = alpha / n_batch  # dJ_π / d log π per sample
+        q_pi_all, h_act = self._critic_forward(self.critic, torch.cat([obs, context, act], 1))
         q_pi, which = q_pi_all.min(0)
         grad_q = torch.zeros_like(q_pi_all).scatter_(0, which[None], -1.0 / n_batch).unsqueeze(-1)
         grad_act = self._critic_action_grad(h_act, grad_q, act.shape[1])  # dJ/da, [B, |a|]
-        s = slice(n_batch, None)  # the policy step's rows of the [s'; s] batch
-        scale = actor.act_scale
-        grad_y = grad_act * scale + w * 2 * scale * y[s] / jacobian[s]  # a = y·scale + bias; −log(scale(1−y²))
-        grad_pre = grad_y * one_minus_y2[s]  # y = tanh(mean + std·eps)
-        grad_log_std = grad_pre * std[s] * eps[s] - w  # and the −log σ term of log π
-        grad_raw = grad_log_std * (0.5 * (LOG_STD_MAX - LOG_STD_MIN)) * (1 - squashed[s] ** 2)
-        self._actor_backward([h[s] for h in h_pi], x_pi[s], grad_pre, grad_raw)
-        _adam_step(sac.pi_optimizer, self.grad)
-        loss_pi = (alpha * log_pi_s - q_pi).mean()
-
-        if sac.alpha_optimizer is not None:  # J(α) = −mean(log α (log π + H̄)), gradient in closed form
-            self.grad[sac.log_alpha].copy_(-(log_pi_s + sac.target_entropy).mean())
-            _adam_step(sac.alpha_optimizer, self.grad)
-
-        torch._foreach_lerp_(sac._target_params, sac._params, sac.tau)
-        return {"loss_q": loss_q, "loss_pi": loss_pi, "alpha": sac.alpha, "q_mean": q_pi.mean(),
-                "entropy": -log_pi_s.mean()}
+        grad_y = grad_act * scale + w * 2 * scale * y / jacobian  # a = y·scale + bias; −log(scale(1−y²))
+        grad_pre = grad_y * one_minus_y2  # y = tanh(mean + std·eps)
+        grad_log_std = grad_pre * std * eps[n_batch:] - w  # and the −log σ term of log π
+        grad_raw = grad_log_std * (0.5 * (LOG_STD_MAX - LOG_STD_MIN)) * (1 - squashed * squashed)
+        grads = self._actor_backward(h_pi, x_pi, grad_pre, grad_raw)
+        return (alpha * log_pi - q_pi).mean(), grads, q_pi, log_pi
 
     # ------------------------------------------------------------------ networks and their gradients
     def _trunk_forward(self, x: Tensor) -> list[Tensor]:
@@ -111,21 +136,19 @@ class FusedUpdate:
             hs.append(x)
         return hs
 
-    def _actor_backward(self, hs: list[Tensor], x: Tensor, grad_mean: Tensor, grad_raw: Tensor) -> None:
-        """Weight gradients of the actor from dJ/d mean and dJ/d (pre-tanh log σ)."""
+    def _actor_backward(self, hs: list[Tensor], x: Tensor, grad_mean: Tensor, grad_raw: Tensor) -> list[Tensor]:
+        """Gradients of the actor's parameters (in `actor.parameters()` order) from dJ/d mean and
+        dJ/d (pre-tanh log σ)."""
         h = hs[-1]
-        g = None
-        for head, grad in zip(self.heads, (grad_mean, grad_raw), strict=True):
-            torch.mm(grad.t(), h, out=self.grad[head.weight])
-            torch.sum(grad, 0, out=self.grad[head.bias])
-            g = torch.mm(grad, head.weight) if g is None else g.addmm_(grad, head.weight)
+        head_grads = [grad_mean.t() @ h, grad_mean.sum(0), grad_raw.t() @ h, grad_raw.sum(0)]
+        g = torch.mm(grad_mean, self.heads[0].weight).addmm_(grad_raw, self.heads[1].weight)
+        trunk_grads: list[Tensor] = []
         for k in reversed(range(len(self.trunk))):
             g = _relu_backward(g, hs[k], 0.0)
-            layer = self.trunk[k]
-            torch.mm(g.t(), hs[k - 1] if k > 0 else x, out=self.grad[layer.weight])
-            torch.sum(g, 0, out=self.grad[layer.bias])
+            trunk_grads[:0] = [g.t() @ (hs[k - 1] if k > 0 else x), g.sum(0)]
             if k > 0:
-                g = torch.mm(g, layer.weight)
+                g = g @ self.trunk[k].weight
+        return trunk_grads + head_grads
 
     @staticmethod
     def _critic_forward(layers, x: Tensor) -> tuple[Tensor, list[Tensor]]:
@@ -136,14 +159,15 @@ class FusedUpdate:
         last = layers[-1]
         return torch.baddbmm(last.bias, hs[-1], last.weight).squeeze(-1), hs
 
-    def _critic_backward(self, hs: list[Tensor], g: Tensor) -> None:
-        """Weight gradients of the critics from dJ/dq ([n, B, 1]); no gradient for their input."""
+    def _critic_backward(self, hs: list[Tensor], g: Tensor) -> list[Tensor]:
+        """Gradients of the critics' parameters (weight, bias per layer) from dJ/dq ([n, B, 1]); none for
+        their input."""
+        grads: list[Tensor] = []
         for k in reversed(range(len(self.critic))):
-            layer = self.critic[k]
-            torch.bmm(hs[k].mT, g, out=self.grad[layer.weight])
-            torch.sum(g, 1, keepdim=True, out=self.grad[layer.bias])
+            grads[:0] = [hs[k].mT @ g, g.sum(1, keepdim=True)]
             if k > 0:
-                g = _relu_backward(torch.bmm(g, layer.weight.mT), hs[k], 0.0)
+                g = _relu_backward(g @ self.critic[k].weight.mT, hs[k], 0.0)
+        return grads
 
     def _critic_action_grad(self, hs: list[Tensor], g: Tensor, act_dim: int) -> Tensor:
         """d(Σ_i g_i·Q_i)/da for the last `act_dim` input columns, summed over the ensemble: [B, |a|]."""
@@ -152,15 +176,15 @@ class FusedUpdate:
         return torch.bmm(g, self.critic[0].weight[:, -act_dim:].mT).sum(0)
 
 
-def _adam_step(optimizer: torch.optim.Adam, grad: dict[Tensor, Tensor]) -> None:
-    """`optimizer.step()` with gradients `grad[p]` for one plain fused-Adam group, without the Python
-    wrapping around the kernel (hooks, regrouping by device): it costs as much as the kernel here."""
+def _adam_step(optimizer: torch.optim.Adam, grads: list[Tensor]) -> None:
+    """`optimizer.step()` with `grads` (in parameter order) for one plain fused-Adam group, without the
+    Python wrapping around the kernel (hooks, regrouping by device): it costs as much as the kernel here."""
     group = optimizer.param_groups[0]
     params = group["params"]
     states = [optimizer.state[p] for p in params]
     if not states[0]:  # the first step creates the state
-        for p in params:
-            p.grad = grad[p]
+        for p, g in zip(params, grads, strict=True):
+            p.grad = g
         optimizer.step()
         for p in params:
             p.grad = None
@@ -168,7 +192,6 @@ def _adam_step(optimizer: torch.optim.Adam, grad: dict[Tensor, Tensor]) -> None:
     steps = [s["step"] for s in states]
     torch._foreach_add_(steps, 1)
     beta1, beta2 = group["betas"]
-    torch._fused_adam_(params, [grad[p] for p in params], [s["exp_avg"] for s in states],
-                       [s["exp_avg_sq"] for s in states], [], steps, amsgrad=False, lr=group["lr"], beta1=beta1,
-                       beta2=beta2, weight_decay=0.0, eps=group["eps"], maximize=False, grad_scale=None,
-                       found_inf=None)
+    torch._fused_adam_(params, grads, [s["exp_avg"] for s in states], [s["exp_avg_sq"] for s in states], [],
+                       steps, amsgrad=False, lr=group["lr"], beta1=beta1, beta2=beta2, weight_decay=0.0,
+                       eps=group["eps"], maximize=False, grad_scale=None, found_inf=None)
