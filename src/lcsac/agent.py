@@ -16,7 +16,7 @@ from lcsac.config import Config
 from lcsac.context import ContextHistory
 from lcsac.contrastive import InfoNCE
 from lcsac.encoder import ContextEncoder
-from lcsac.fused import FusedUpdate
+from lcsac.fused import FusedUpdate, adam_step
 from lcsac.sac import SAC, Batch
 
 
@@ -154,9 +154,8 @@ class Agent:
             loss = loss + cfg.beta_kl * loss_kl
             stats["loss_kl"] = loss_kl.detach()
 
-        self.encoder_optimizer.zero_grad(set_to_none=True)
-        loss.backward(inputs=self.encoder_parameters)  # only ω and W: the critics are not trained here
-        self.encoder_optimizer.step()
+        # Gradients for ω and W only (the critics are not trained here), straight into the Adam kernel.
+        adam_step(self.encoder_optimizer, torch.autograd.grad(loss, self.encoder_parameters))
         return stats
 
     # ------------------------------------------------------------------ checkpoints

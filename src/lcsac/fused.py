@@ -59,11 +59,11 @@ class FusedUpdate:
 
         loss_q, critic_grads, saved = self._run("evaluation", b.context, b.obs, b.act, b.rew, b.next_context,
                                                 b.next_obs, b.terminated, eps, alpha)
-        _adam_step(sac.q_optimizer, critic_grads)
+        adam_step(sac.q_optimizer, critic_grads)
         loss_pi, actor_grads, q_pi, log_pi = self._run("improvement", b.context, b.obs, eps, alpha, *saved)
-        _adam_step(sac.pi_optimizer, actor_grads)
+        adam_step(sac.pi_optimizer, actor_grads)
         if sac.alpha_optimizer is not None:  # J(α) = −mean(log α (log π + H̄)), gradient in closed form
-            _adam_step(sac.alpha_optimizer, [-(log_pi + sac.target_entropy).mean()])
+            adam_step(sac.alpha_optimizer, [-(log_pi + sac.target_entropy).mean()])
         torch._foreach_lerp_(sac._target_params, sac._params, sac.tau)  # φ̄ ← τ φ + (1 − τ) φ̄
         return {"loss_q": loss_q, "loss_pi": loss_pi, "alpha": sac.alpha, "q_mean": q_pi.mean(),
                 "entropy": -log_pi.mean()}
@@ -176,7 +176,7 @@ class FusedUpdate:
         return torch.bmm(g, self.critic[0].weight[:, -act_dim:].mT).sum(0)
 
 
-def _adam_step(optimizer: torch.optim.Adam, grads: list[Tensor]) -> None:
+def adam_step(optimizer: torch.optim.Adam, grads: list[Tensor]) -> None:
     """`optimizer.step()` with `grads` (in parameter order) for one plain fused-Adam group, without the
     Python wrapping around the kernel (hooks, regrouping by device): it costs as much as the kernel here."""
     group = optimizer.param_groups[0]
