@@ -4,11 +4,13 @@
 
 One invocation times, on HalfCheetah-v5 with identical settings (MLPs 2x256, batch 256, one SAC update per
 env step on average, fixed alpha 0.2, the same number of steps after learning starts):
-  (a) lcsac SAC, (b) lcsac LC-SAC at the paper's defaults (one encoder update per env step on average),
+  (a) lcsac SAC (its default fused update; also with compile=true, and the readable autograd update),
+  (b) lcsac LC-SAC at the paper's defaults (one encoder update per env step on average),
   (c) Stable-Baselines3 SAC, (d) a plain CleanRL-style PyTorch SAC written below as the reference.
 Each run is a fresh child process (so peak memory is its own); runs alternate, `--repeats` times each, and
-the best is reported. It also prints the FLOPs of one update, this machine's matrix-multiply rate for those
-shapes, and each implementation's updates/s as a fraction of that floor. Needs `pip install -e .[bench]`.
+the best is reported. It also prints the FLOPs of one update and its floor: the time of the matrix products
+an update needs, each timed alone at its own shape on this machine, and each implementation's updates/s as
+a fraction of that floor; the same for one encoder update. Needs `pip install -e .[bench]`.
 """
 
 from __future__ import annotations
@@ -23,20 +25,23 @@ HIDDEN, BATCH, ENV_ID, ALPHA = 256, 256, "HalfCheetah-v5", 0.2
 
 
 # ---------------------------------------------------------------------- the four implementations
-def run_lcsac(algo: str, start: int, steps: int, threads: int) -> dict:
+def run_lcsac(algo: str, start: int, steps: int, threads: int, **overrides) -> dict:
     from lcsac import LCSAC, Config
 
     cfg = Config(algo=algo, env=ENV_ID, steps=start, seed=0, threads=threads, batch_size=BATCH,
                  hidden_sizes=[HIDDEN, HIDDEN], alpha=ALPHA, update_start=start, eval_every=10**9,
                  eval_episodes=1, buffer_size=start + steps, context_batch_size=128,
                  # the paper's one encoder update per env step, in bursts short enough to fall in the window
-                 context_update_every=50)
+                 context_update_every=50, **overrides)
     model = LCSAC(cfg)
     model.learn(progress=False)  # random actions up to learning start
+    began = time.perf_counter()
+    model.agent.update_rl(1)  # the first update (where torch.compile compiles), outside the timed part
+    first = time.perf_counter() - began
     model.config = cfg.replace(steps=start + steps)
     began = time.perf_counter()
     model.learn(progress=False)  # includes one 1000-step evaluation episode at the end (about 1 %)
-    return _result(steps, time.perf_counter() - began)
+    return {**_result(steps, time.perf_counter() - began), "first_update_s": first}
 
 
 def run_sb3(start: int, steps: int, threads: int) -> dict:
@@ -172,46 +177,92 @@ def _result(steps: int, seconds: float) -> dict:
 
 
 # ---------------------------------------------------------------------- FLOPs and the floor
-def sac_update_flops(obs_dim: int, act_dim: int, with_critic_weight_grads_in_actor_step: bool) -> float:
-    """Matrix-multiply FLOPs of one SAC update (2 FLOPs per multiply-add)."""
-    def mlp(sizes, batch, passes):  # passes: 1 forward, +1 input grads, +1 weight grads
-        return sum(2 * batch * a * b * passes for a, b in zip(sizes[:-1], sizes[1:], strict=True))
-
-    actor = [obs_dim, HIDDEN, HIDDEN, 2 * act_dim]
-    critic = [obs_dim + act_dim, HIDDEN, HIDDEN, 1]
-    target = mlp(actor, BATCH, 1) + 2 * mlp(critic, BATCH, 1)
-    critic_step = 2 * (mlp(critic, BATCH, 3) - 2 * BATCH * critic[0] * critic[1])  # no grads for the inputs
-    actor_critics = 2 * mlp(critic, BATCH, 3 if with_critic_weight_grads_in_actor_step else 2)
-    actor_step = mlp(actor, BATCH, 3) - 2 * BATCH * actor[0] * actor[1] + actor_critics
-    return float(target + critic_step + actor_step)
+# A matrix product as (name, batch, M, K, N, A transposed): batch 0 is a plain mm, else a bmm.
+Gemm = tuple[str, int, int, int, int, bool]
 
 
-def encoder_update_flops(transition_dim: int, hidden: int = 128, windows: int = 128, length: int = 20,
-                         context_dim: int = 5) -> float:
-    """One encoder update: input Linear, LSTM (4 gates on input and state), output Linear and heads,
-    forward plus backward (about twice the forward), and the N x N InfoNCE scores."""
-    per_step = transition_dim * hidden + 4 * hidden * hidden * 2 + hidden * hidden
-    forward = 2 * windows * length * per_step + 2 * windows * (hidden * context_dim + transition_dim * context_dim
-                                                               + windows * context_dim)
-    return 3.0 * forward
+def sac_gemms(obs_dim: int, act_dim: int) -> tuple[list[Gemm], list[Gemm]]:
+    """The matrix products one SAC update needs (twin critics as an ensemble of 2, the actor run once on
+    [s'; s], no input gradients for the first layers, only the action columns of dQ/dx in the policy
+    step), and the critic weight-gradients of the policy step that a plain autograd step also computes."""
+    b, h, d = BATCH, HIDDEN, obs_dim + act_dim
+    need: list[Gemm] = [("actor 1", 0, 2 * b, obs_dim, h, False), ("actor 2", 0, 2 * b, h, h, False),
+                        ("actor mean", 0, 2 * b, h, act_dim, False), ("actor log std", 0, 2 * b, h, act_dim, False)]
+    for phase in ("target", "critic", "policy-step critic"):
+        need += [(f"{phase} 1", 2, b, d, h, False), (f"{phase} 2", 2, b, h, h, False),
+                 (f"{phase} 3", 2, b, h, 1, False)]
+    need += [("critic dW3", 2, h, b, 1, True), ("critic dh2", 2, b, 1, h, False), ("critic dW2", 2, h, b, h, True),
+             ("critic dh1", 2, b, h, h, False), ("critic dW1", 2, d, b, h, True),
+             ("policy dh2", 2, b, 1, h, False), ("policy dh1", 2, b, h, h, False),
+             ("policy da", 2, b, h, act_dim, False)]
+    need += [("actor dW mean", 0, act_dim, b, h, True), ("actor dW log std", 0, act_dim, b, h, True),
+             ("actor dh (heads)", 0, b, 2 * act_dim, h, False), ("actor dW2", 0, h, b, h, True),
+             ("actor dh1", 0, b, h, h, False), ("actor dW1", 0, h, b, obs_dim, True)]
+    wasted: list[Gemm] = [("policy-step critic dW3", 2, h, b, 1, True), ("policy-step critic dW2", 2, h, b, h, True),
+                          ("policy-step critic dW1", 2, d, b, h, True)]
+    return need, wasted
 
 
-def matmul_rate(threads: int) -> float:
-    """Measured FLOP/s of the update's matrix shapes (batch x 256 @ 256 x 256) on `threads` threads."""
+def encoder_gemms(transition_dim: int, hidden: int = 128, windows: int = 128, length: int = 20,
+                  context_dim: int = 5) -> list[Gemm]:
+    """One encoder update at the paper's defaults: input Linear and the LSTM's input gates for the whole
+    window at once, one recurrent product per step forward and backward, heads on the anchors only, the
+    N x N InfoNCE scores, and the weight gradients of the whole window as single products."""
+    n, t, e, h, d = windows, length, transition_dim, hidden, context_dim
+    rows = n * t
+    return [("input Linear", 0, rows, e, h, False), ("LSTM x W_ih", 0, rows, h, 4 * h, False),
+            *[("LSTM h W_hh (per step)", 0, n, h, 4 * h, False)] * t,
+            ("output Linear", 0, n, h, h, False), ("mu head", 0, n, h, d, False),
+            ("positives W", 0, n, e, d, False), ("scores", 0, n, d, n, False),
+            ("d scores", 0, n, n, d, False), ("d positives W", 0, e, n, d, True), ("d mu head", 0, d, n, h, True),
+            ("d output dW", 0, h, n, h, True), ("d output dh", 0, n, h, h, False),
+            *[("LSTM dgates W_hh (per step)", 0, n, 4 * h, h, False)] * t,
+            ("LSTM dx", 0, rows, 4 * h, h, False), ("LSTM dW_ih", 0, 4 * h, rows, h, True),
+            ("LSTM dW_hh", 0, 4 * h, rows, h, True), ("input Linear dW", 0, h, rows, e, True)]
+
+
+def gemm_flops(gemms: list[Gemm]) -> float:
+    return float(sum(2 * max(batch, 1) * m * k * n for _, batch, m, k, n, _ in gemms))
+
+
+def floor_seconds(gemms: list[Gemm], threads: int, repeats: int = 200) -> float:
+    """Seconds for these matrix products alone, each timed in isolation at its own shape (best of 3)."""
     import torch
 
     torch.set_num_threads(threads)
-    a, b = torch.randn(BATCH, HIDDEN), torch.randn(HIDDEN, HIDDEN)
-    for _ in range(50):
-        a @ b
-    n = 2000
-    began = time.perf_counter()
-    for _ in range(n):
-        a @ b
-    return 2 * BATCH * HIDDEN * HIDDEN * n / (time.perf_counter() - began)
+    cache: dict[tuple, float] = {}
+    total = 0.0
+    for _, batch, m, k, n, transposed in gemms:
+        key = (batch, m, k, n, transposed)
+        if key not in cache:
+            lead = (batch,) if batch else ()
+            a = torch.randn(*lead, k, m).mT if transposed else torch.randn(*lead, m, k)
+            b = torch.randn(*lead, k, n)
+            op = torch.bmm if batch else torch.mm
+            for _ in range(20):
+                op(a, b)
+            best = float("inf")
+            for _ in range(3):
+                began = time.perf_counter()
+                for _ in range(repeats):
+                    op(a, b)
+                best = min(best, (time.perf_counter() - began) / repeats)
+            cache[key] = best
+        total += cache[key]
+    return total
 
 
 # ---------------------------------------------------------------------- the table
+RUNS = {  # name: (function, args, keyword overrides, what it is)
+    "lcsac-sac": (run_lcsac, ("sac",), {}, "lcsac SAC, fused update (the default)"),
+    "lcsac-sac-compiled": (run_lcsac, ("sac",), {"compile": True}, "the same with compile=true"),
+    "lcsac-sac-autograd": (run_lcsac, ("sac",), {"sac_update": "autograd"}, "readable autograd update"),
+    "lcsac": (run_lcsac, ("lcsac",), {}, "LC-SAC at the paper's defaults"),
+    "sb3": (run_sb3, (), {}, "Stable-Baselines3 SAC"),
+    "cleanrl": (run_cleanrl, (), {}, "CleanRL-style reference"),
+}
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--quick", action="store_true", help="fewer steps and one repeat (under 5 minutes)")
@@ -219,21 +270,19 @@ def main() -> None:
     parser.add_argument("--start", type=int, default=1000, help="random steps before learning starts")
     parser.add_argument("--threads", type=int, default=2)
     parser.add_argument("--repeats", type=int, default=None)
-    parser.add_argument("--only", nargs="*", default=None, help="subset of: lcsac-sac lcsac sb3 cleanrl")
+    parser.add_argument("--only", nargs="*", default=None, choices=list(RUNS), help="a subset of the runs")
     args = parser.parse_args()
     steps = args.steps or (1000 if args.quick else 5000)
     repeats = args.repeats or (1 if args.quick else 2)
-    runs = {"lcsac-sac": (run_lcsac, ("sac",)), "lcsac": (run_lcsac, ("lcsac",)), "sb3": (run_sb3, ()),
-            "cleanrl": (run_cleanrl, ())}
-    names = args.only or list(runs)
+    names = args.only or list(RUNS)
     best: dict[str, dict] = {}
     ctx = multiprocessing.get_context("spawn")
     for repeat in range(repeats):
         for name in names:  # alternate implementations within each repeat
-            fn, extra = runs[name]
+            fn, extra, overrides, _ = RUNS[name]
             with concurrent.futures.ProcessPoolExecutor(max_workers=1, mp_context=ctx) as pool:
-                result = pool.submit(fn, *extra, args.start, steps, args.threads).result()
-            print(f"  repeat {repeat + 1}: {name:10} {result['steps_per_s']:8.1f} steps/s", flush=True)
+                result = pool.submit(fn, *extra, args.start, steps, args.threads, **overrides).result()
+            print(f"  repeat {repeat + 1}: {name:20} {result['steps_per_s']:8.1f} steps/s", flush=True)
             if name not in best or result["steps_per_s"] > best[name]["steps_per_s"]:
                 best[name] = result
 
@@ -241,28 +290,30 @@ def main() -> None:
 
     env = gym.make(ENV_ID)
     obs_dim, act_dim = env.observation_space.shape[0], env.action_space.shape[0]
-    flops = sac_update_flops(obs_dim, act_dim, True)
-    flops_lean = sac_update_flops(obs_dim, act_dim, False)
-    enc_flops = encoder_update_flops(obs_dim + act_dim + 1)
-    rate = matmul_rate(args.threads)
-    floor = rate / flops_lean
+    need, wasted = sac_gemms(obs_dim, act_dim)
+    enc = encoder_gemms(obs_dim + act_dim + 1)
+    floor_s, enc_floor_s = floor_seconds(need, args.threads), floor_seconds(enc, args.threads)
+    floor = 1 / floor_s
     print(f"\n{ENV_ID}, {steps} timed steps after {args.start} random ones, {args.threads} threads, best of {repeats}")
-    print(f"one SAC update: {flops / 1e9:.3f} GFLOP ({flops_lean / 1e9:.3f} without the critic weight-gradients "
-          f"of the actor step); one encoder update: {enc_flops / 1e9:.2f} GFLOP")
-    print(f"matrix multiply {BATCH}x{HIDDEN} @ {HIDDEN}x{HIDDEN}: {rate / 1e9:.0f} GFLOP/s -> floor "
-          f"{floor:.0f} SAC updates/s")
+    print(f"one SAC update: {gemm_flops(need + wasted) / 1e9:.3f} GFLOP of matrix products "
+          f"({gemm_flops(need) / 1e9:.3f} without the critic weight-gradients of the policy step)")
+    print(f"its {len(need)} matrix products, each timed alone at its shape: {floor_s * 1e3:.2f} ms = "
+          f"{gemm_flops(need) / floor_s / 1e9:.0f} GFLOP/s -> floor {floor:.0f} SAC updates/s")
     base = best.get("sb3")
-    print(f"{'implementation':14} {'env steps/s':>12} {'updates/s':>10} {'of floor':>9} {'peak MiB':>9} "
-          f"{'vs SB3':>7}")
+    print(f"{'implementation':20} {'env steps/s':>12} {'updates/s':>10} {'of floor':>9} {'peak MiB':>9} "
+          f"{'vs SB3':>7} {'1st update s':>13}")
     for name in names:
         r = best[name]
         ratio = f"{r['steps_per_s'] / base['steps_per_s']:.2f}x" if base else "-"
-        print(f"{name:14} {r['steps_per_s']:>12.1f} {r['updates_per_s']:>10.1f} {r['updates_per_s'] / floor:>9.0%} "
-              f"{r['peak_mib']:>9.0f} {ratio:>7}")
+        first = f"{r['first_update_s']:.3f}" if "first_update_s" in r else "-"
+        print(f"{name:20} {r['steps_per_s']:>12.1f} {r['updates_per_s']:>10.1f} {r['updates_per_s'] / floor:>9.0%} "
+              f"{r['peak_mib']:>9.0f} {ratio:>7} {first:>13}")
     with concurrent.futures.ProcessPoolExecutor(max_workers=1, mp_context=ctx) as pool:
         enc_s = pool.submit(time_encoder_update, args.threads).result()
-    print(f"one encoder update: {enc_s * 1e3:.1f} ms = {enc_flops / enc_s / 1e9:.0f} GFLOP/s, "
-          f"{enc_flops / enc_s / rate:.0%} of the matrix-multiply rate")
+    enc_flops = gemm_flops(enc)
+    print(f"one encoder update: {enc_flops / 1e9:.2f} GFLOP of matrix products; alone they take "
+          f"{enc_floor_s * 1e3:.2f} ms ({enc_flops / enc_floor_s / 1e9:.0f} GFLOP/s); the update takes "
+          f"{enc_s * 1e3:.2f} ms = {enc_floor_s / enc_s:.0%} of that floor")
     if "lcsac" in best and "lcsac-sac" in best:
         cost = best["lcsac-sac"]["steps_per_s"] / best["lcsac"]["steps_per_s"]
         print(f"LC-SAC costs {cost:.2f}x lcsac SAC per env step (one encoder update per step on average)")

@@ -1,11 +1,12 @@
-"""`SAC.update` with its backward passes written out by hand: the same step, about twice as fast on a CPU.
+"""`SAC.update` with its backward passes written out by hand: the same step, with fewer operations.
 
-Eager autograd spends as long dispatching its ~150 small operations per SAC step as the matrix products
-take. This module computes the same gradients directly (paper eqs. 6-8, with the chain rule spelled out
-below), writes them into gradient tensors that live as long as the parameters, and lets the same fused
-Adam optimisers step them. It also runs the actor once on [s'; s] (the actor does not change between the
-target and the policy step) and skips every gradient nobody uses: no input gradients for the first layers,
-no critic weight-gradients in the policy step, only the action columns of the critic's input gradient.
+Eager autograd spends almost as long recording and dispatching its ~150 small operations per SAC step as
+the matrix products take. This module computes the same gradients directly (paper eqs. 6-8, with the
+chain rule spelled out below) and hands them to the same fused Adam kernel without the optimiser's
+Python wrapping (`SAC.update`'s 6 ms become about 4.5 ms on 2 CPU cores). It also runs the actor once
+on [s'; s] (the actor does not change between the target and the policy step) and skips every gradient
+nobody uses: no input gradients for the first layers, no critic weight-gradients in the policy step, only
+the action columns of the critic's input gradient.
 
 With `compile=True` the two phases (policy evaluation, policy improvement) go through `torch.compile`,
 which fuses their pointwise operations around the same matrix products (about 20 % faster on 2 CPU
