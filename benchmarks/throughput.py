@@ -34,14 +34,13 @@ def run_lcsac(algo: str, start: int, steps: int, threads: int, **overrides) -> d
                  # the paper's one encoder update per env step, in bursts short enough to fall in the window
                  context_update_every=50, **overrides)
     model = LCSAC(cfg)
-    model.learn(progress=False)  # random actions up to learning start
     began = time.perf_counter()
-    model.agent.update_rl(1)  # the first update (where torch.compile compiles), outside the timed part
-    first = time.perf_counter() - began
+    model.learn(progress=False)  # random actions up to learning start, then the first burst (and compile)
+    warmup = time.perf_counter() - began
     model.config = cfg.replace(steps=start + steps)
     began = time.perf_counter()
     model.learn(progress=False)  # includes one 1000-step evaluation episode at the end (about 1 %)
-    return {**_result(steps, time.perf_counter() - began), "first_update_s": first}
+    return {**_result(steps, time.perf_counter() - began), "warmup_s": warmup}
 
 
 def run_sb3(start: int, steps: int, threads: int) -> dict:
@@ -300,14 +299,15 @@ def main() -> None:
     print(f"its {len(need)} matrix products, each timed alone at its shape: {floor_s * 1e3:.2f} ms = "
           f"{gemm_flops(need) / floor_s / 1e9:.0f} GFLOP/s -> floor {floor:.0f} SAC updates/s")
     base = best.get("sb3")
+    print("warm-up: the untimed random steps and first update burst, where compile=true compiles")
     print(f"{'implementation':20} {'env steps/s':>12} {'updates/s':>10} {'of floor':>9} {'peak MiB':>9} "
-          f"{'vs SB3':>7} {'1st update s':>13}")
+          f"{'vs SB3':>7} {'warm-up s':>10}")
     for name in names:
         r = best[name]
         ratio = f"{r['steps_per_s'] / base['steps_per_s']:.2f}x" if base else "-"
-        first = f"{r['first_update_s']:.3f}" if "first_update_s" in r else "-"
+        warmup = f"{r['warmup_s']:.1f}" if "warmup_s" in r else "-"
         print(f"{name:20} {r['steps_per_s']:>12.1f} {r['updates_per_s']:>10.1f} {r['updates_per_s'] / floor:>9.0%} "
-              f"{r['peak_mib']:>9.0f} {ratio:>7} {first:>13}")
+              f"{r['peak_mib']:>9.0f} {ratio:>7} {warmup:>10}")
     with concurrent.futures.ProcessPoolExecutor(max_workers=1, mp_context=ctx) as pool:
         enc_s = pool.submit(time_encoder_update, args.threads).result()
     enc_flops = gemm_flops(enc)

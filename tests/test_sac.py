@@ -76,3 +76,20 @@ def test_plain_sac_builds_no_encoder(tiny):
     assert set(model.agent.state_dict()) == {"sac", "q_optimizer", "pi_optimizer"}
     first = model.agent.sac.actor.trunk[0]
     assert first.in_features == 2  # the observation only
+
+
+def test_a_burst_of_updates_equals_the_same_updates_one_by_one(tiny):
+    """update_rl(n) draws and gathers all n mini-batches at once, in the order n single updates draw them."""
+    models = [LCSAC(tiny(algo="sac", steps=300, update_start=10_000, eval_every=10_000)) for _ in range(2)]
+    for model in models:
+        model.learn()  # the same seed fills the same buffers
+    torch.manual_seed(3)
+    burst = models[0].agent.update_rl(4)
+    torch.manual_seed(3)
+    single = [models[1].agent.update_rl(1)[0] for _ in range(4)]
+    for mine, ref in zip(burst, single, strict=True):
+        torch.testing.assert_close(mine, ref, atol=1e-6, rtol=0)
+    for p, q in zip(models[0].agent.sac.state_dict().values(), models[1].agent.sac.state_dict().values(),
+                    strict=True):
+        torch.testing.assert_close(p, q, atol=1e-6, rtol=0)
+    assert models[0].agent.rng.integers(10**9) == models[1].agent.rng.integers(10**9)
