@@ -148,8 +148,10 @@ def run_cleanrl(start: int, steps: int, threads: int) -> dict:
     return _result(steps, time.perf_counter() - began)
 
 
-def time_encoder_update(threads: int, updates: int = 40) -> float:
-    """Seconds per LC-SAC encoder update at the paper's defaults (128 windows of 20 steps, LSTM 128)."""
+def time_encoder_update(threads: int, updates: int = 30, rounds: int = 3) -> tuple[float, float]:
+    """Seconds per LC-SAC encoder update at the paper's defaults (128 windows of 20 steps, LSTM 128), and
+    its matrix-product floor, timed in alternating rounds in one process (best of each), so that the
+    machine's drifting speed affects both alike."""
     import numpy as np
     import torch
 
@@ -164,10 +166,15 @@ def time_encoder_update(threads: int, updates: int = 40) -> float:
                                  rng.standard_normal(obs_dim), False, t % 1000 == 999)
     for _ in range(5):
         agent.update_encoder()
-    began = time.perf_counter()
-    for _ in range(updates):
-        agent.update_encoder()
-    return (time.perf_counter() - began) / updates
+    gemms = encoder_gemms(obs_dim + act_dim + 1)
+    update_s = floor_s = float("inf")
+    for _ in range(rounds):
+        floor_s = min(floor_s, floor_seconds(gemms, threads, repeats=50))
+        began = time.perf_counter()
+        for _ in range(updates):
+            agent.update_encoder()
+        update_s = min(update_s, (time.perf_counter() - began) / updates)
+    return update_s, floor_s
 
 
 def _result(steps: int, seconds: float) -> dict:
@@ -274,6 +281,12 @@ def main() -> None:
     steps = args.steps or (1000 if args.quick else 5000)
     repeats = args.repeats or (1 if args.quick else 2)
     names = args.only or list(RUNS)
+    import gymnasium as gym
+
+    env = gym.make(ENV_ID)
+    obs_dim, act_dim = env.observation_space.shape[0], env.action_space.shape[0]
+    need, wasted = sac_gemms(obs_dim, act_dim)
+    floor_s = float("inf")  # measured after every round (best kept): the machine's speed drifts
     best: dict[str, dict] = {}
     ctx = multiprocessing.get_context("spawn")
     for repeat in range(repeats):
@@ -284,14 +297,7 @@ def main() -> None:
             print(f"  repeat {repeat + 1}: {name:20} {result['steps_per_s']:8.1f} steps/s", flush=True)
             if name not in best or result["steps_per_s"] > best[name]["steps_per_s"]:
                 best[name] = result
-
-    import gymnasium as gym
-
-    env = gym.make(ENV_ID)
-    obs_dim, act_dim = env.observation_space.shape[0], env.action_space.shape[0]
-    need, wasted = sac_gemms(obs_dim, act_dim)
-    enc = encoder_gemms(obs_dim + act_dim + 1)
-    floor_s, enc_floor_s = floor_seconds(need, args.threads), floor_seconds(enc, args.threads)
+        floor_s = min(floor_s, floor_seconds(need, args.threads))
     floor = 1 / floor_s
     print(f"\n{ENV_ID}, {steps} timed steps after {args.start} random ones, {args.threads} threads, best of {repeats}")
     print(f"one SAC update: {gemm_flops(need + wasted) / 1e9:.3f} GFLOP of matrix products "
@@ -309,8 +315,8 @@ def main() -> None:
         print(f"{name:20} {r['steps_per_s']:>12.1f} {r['updates_per_s']:>10.1f} {r['updates_per_s'] / floor:>9.0%} "
               f"{r['peak_mib']:>9.0f} {ratio:>7} {warmup:>10}")
     with concurrent.futures.ProcessPoolExecutor(max_workers=1, mp_context=ctx) as pool:
-        enc_s = pool.submit(time_encoder_update, args.threads).result()
-    enc_flops = gemm_flops(enc)
+        enc_s, enc_floor_s = pool.submit(time_encoder_update, args.threads).result()
+    enc_flops = gemm_flops(encoder_gemms(obs_dim + act_dim + 1))
     print(f"one encoder update: {enc_flops / 1e9:.2f} GFLOP of matrix products; alone they take "
           f"{enc_floor_s * 1e3:.2f} ms ({enc_flops / enc_floor_s / 1e9:.0f} GFLOP/s); the update takes "
           f"{enc_s * 1e3:.2f} ms = {enc_floor_s / enc_s:.0%} of that floor")
