@@ -148,7 +148,7 @@ def run_cleanrl(start: int, steps: int, threads: int) -> dict:
     return _result(steps, time.perf_counter() - began)
 
 
-def time_encoder_update(threads: int, updates: int = 30, rounds: int = 3) -> tuple[float, float]:
+def time_encoder_update(threads: int, updates: int = 30, rounds: int = 3, **overrides) -> tuple[float, float]:
     """Seconds per LC-SAC encoder update at the paper's defaults (128 windows of 20 steps, LSTM 128), and
     its matrix-product floor, timed in alternating rounds in one process (best of each), so that the
     machine's drifting speed affects both alike."""
@@ -157,7 +157,7 @@ def time_encoder_update(threads: int, updates: int = 30, rounds: int = 3) -> tup
 
     from lcsac import LCSAC, Config
 
-    model = LCSAC(Config(env=ENV_ID, steps=1, threads=threads, buffer_size=5000))
+    model = LCSAC(Config(env=ENV_ID, steps=1, threads=threads, buffer_size=5000, **overrides))
     torch.set_num_threads(threads)
     agent, rng = model.agent, np.random.default_rng(0)
     obs_dim, act_dim = agent.obs_dim, agent.act_dim
@@ -264,6 +264,8 @@ RUNS = {  # name: (function, args, keyword overrides, what it is)
     "lcsac-sac-compiled": (run_lcsac, ("sac",), {"compile": True}, "the same with compile=true"),
     "lcsac-sac-autograd": (run_lcsac, ("sac",), {"sac_update": "autograd"}, "readable autograd update"),
     "lcsac": (run_lcsac, ("lcsac",), {}, "LC-SAC at the paper's defaults"),
+    "lcsac-bf16-encoder": (run_lcsac, ("lcsac",), {"encoder_precision": "bfloat16"},
+                           "LC-SAC with encoder_precision=bfloat16"),
     "sb3": (run_sb3, (), {}, "Stable-Baselines3 SAC"),
     "cleanrl": (run_cleanrl, (), {}, "CleanRL-style reference"),
 }
@@ -320,6 +322,10 @@ def main() -> None:
     print(f"one encoder update: {enc_flops / 1e9:.2f} GFLOP of matrix products; alone they take "
           f"{enc_floor_s * 1e3:.2f} ms ({enc_flops / enc_floor_s / 1e9:.0f} GFLOP/s); the update takes "
           f"{enc_s * 1e3:.2f} ms = {enc_floor_s / enc_s:.0%} of that floor")
+    with concurrent.futures.ProcessPoolExecutor(max_workers=1, mp_context=ctx) as pool:
+        bf16_s, _ = pool.submit(time_encoder_update, args.threads, encoder_precision="bfloat16").result()
+    print(f"with encoder_precision=bfloat16 it takes {bf16_s * 1e3:.2f} ms ({enc_s / bf16_s:.2f}x faster; "
+          "bfloat16 products, so not comparable with the float32 floor)")
     if "lcsac" in best and "lcsac-sac" in best:
         cost = best["lcsac-sac"]["steps_per_s"] / best["lcsac"]["steps_per_s"]
         print(f"LC-SAC costs {cost:.2f}x lcsac SAC per env step (one encoder update per step on average)")

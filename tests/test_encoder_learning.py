@@ -51,10 +51,25 @@ def test_encoder_and_W_learn_to_predict_the_next_transition():
 def test_every_option_trains():
     for fields in (dict(anchors="all", horizon=2), dict(positive="s"), dict(context_mode="episode"),
                    dict(context_type="probabilistic", beta_kl=0.2), dict(beta_critic=0.5),
-                   dict(context_mode="episode", beta_critic=0.5, anchors="all")):
+                   dict(context_mode="episode", beta_critic=0.5, anchors="all"),
+                   dict(encoder_precision="bfloat16", beta_critic=0.5)):
         agent = predictable_agent(**fields)
         W_before = agent.infonce.W.detach().clone()
         losses, _ = run(agent, 30)
         assert np.isfinite(losses).all(), fields
         assert not torch.equal(agent.infonce.W.detach(), W_before), fields
         assert np.mean(losses[-5:]) < np.mean(losses[:5]), fields
+
+
+def test_a_bfloat16_encoder_update_learns_like_the_float32_one():
+    """bfloat16 autocast changes the numbers a little, not what is learned."""
+    results = {}
+    for precision in ("float32", "bfloat16"):
+        agent = predictable_agent(encoder_precision=precision)
+        results[precision] = run(agent, 150)
+        assert agent.encoder.lstm.weight_hh_l0.dtype == torch.float32  # float32 master weights
+    (loss32, _), (loss16, acc16) = results["float32"], results["bfloat16"]
+    assert np.mean(loss16[-10:]) < np.mean(loss16[:10]) - 1.0
+    assert np.mean(acc16[-10:]) > 10 / 64
+    assert abs(np.mean(loss16[-10:]) - np.mean(loss32[-10:])) < 0.3
+    assert loss16[0] != loss32[0]  # it really ran in another precision

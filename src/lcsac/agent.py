@@ -120,7 +120,9 @@ class Agent:
 
         # Contexts at the anchors: the last step of each window, or every step.
         needs_next = cfg.beta_critic > 0 and cfg.context_mode == "episode"
-        h, _ = encoder.recurrent(seq[:, : length + 1 if needs_next else length])
+        with self._encoder_autocast():
+            h, _ = encoder.recurrent(seq[:, : length + 1 if needs_next else length])
+        h = h.float()  # heads, InfoNCE and the critic term in float32
         if cfg.anchors == "last":
             position = anchor[:, None]
         else:
@@ -141,7 +143,9 @@ class Agent:
             c_t = context[:, -1] if cfg.anchors == "last" else context[rows, anchor]
             with torch.no_grad():
                 if cfg.context_mode == "window":
-                    c_next = encoder(seq[:, 1 : length + 1])[0][:, -1].mu
+                    with self._encoder_autocast():
+                        h_next, _ = encoder.recurrent(seq[:, 1 : length + 1])
+                    c_next = encoder.heads(h_next[:, -1].float()).mu
                 else:
                     c_next = encoder.heads(h[rows, anchor + 1]).mu
             b = [self._tensor(x) for x in (windows.obs, windows.act, windows.rew, windows.next_obs,
@@ -157,6 +161,11 @@ class Agent:
         # Gradients for ω and W only (the critics are not trained here), straight into the Adam kernel.
         adam_step(self.encoder_optimizer, torch.autograd.grad(loss, self.encoder_parameters))
         return stats
+
+    def _encoder_autocast(self) -> torch.autocast:
+        """bfloat16 autocast for the encoder update's recurrent part when `encoder_precision=bfloat16`."""
+        return torch.autocast(self.device.type, dtype=torch.bfloat16,
+                              enabled=self.config.encoder_precision == "bfloat16")
 
     # ------------------------------------------------------------------ checkpoints
     def nbytes(self) -> int:
