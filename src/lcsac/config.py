@@ -83,8 +83,8 @@ class Config:
                                    "(window mode; the paper found it unstable, so off by default)")
     encoder_hidden: int = _opt(128, "width of the encoder's Linear-LSTM-Linear layers", low=1)
     encoder_precision: str = _opt("float32", "bfloat16 runs the encoder update's Linear and LSTM under "
-                                  "autocast (about 2.4x faster on CPUs with AMX, and on GPUs; slightly "
-                                  "different numbers); acting and the SAC contexts stay float32",
+                                  "autocast (about 2x faster on CPUs with AMX; slightly different numbers); "
+                                  "acting and the SAC contexts stay float32",
                                   choices=("float32", "bfloat16"))
     context_batch_size: int = _opt(128, "N: windows per encoder update (InfoNCE batch)", low=2)
     context_update_every: int = _opt(5000, "N_c: run encoder updates every this many env steps", low=1)
