@@ -127,7 +127,11 @@ class Agent:
             position = anchor[:, None]
         else:
             position = torch.arange(length, device=self.device).expand(n, length)
-        dist = encoder.heads(h[rows[:, None], position])  # [N, J, d]
+        if cfg.anchors == "last" and cfg.context_mode == "window":
+            h_anchor = h[:, length - 1 :]  # every window's anchor is its last step: a view, not a gather
+        else:
+            h_anchor = h[rows[:, None], position]
+        dist = encoder.heads(h_anchor)  # [N, J, d]
         context = dist.sample()
 
         # Positives: the transition k = 1..horizon steps after each anchor; negatives: the other windows'.
