@@ -142,7 +142,7 @@ class FusedUpdate:
         dJ/d (pre-tanh log σ)."""
         h = hs[-1]
         head_grads = [grad_mean.t() @ h, grad_mean.sum(0), grad_raw.t() @ h, grad_raw.sum(0)]
-        g = torch.mm(grad_mean, self.heads[0].weight).addmm_(grad_raw, self.heads[1].weight)
+        g = torch.addmm(torch.mm(grad_mean, self.heads[0].weight), grad_raw, self.heads[1].weight)
         trunk_grads: list[Tensor] = []
         for k in reversed(range(len(self.trunk))):
             g = _relu_backward(g, hs[k], 0.0)
