@@ -120,9 +120,7 @@ class Agent:
 
         # Contexts at the anchors: the last step of each window, or every step.
         needs_next = cfg.beta_critic > 0 and cfg.context_mode == "episode"
-        with self._encoder_autocast():
-            h, _ = encoder.recurrent(seq[:, : length + 1 if needs_next else length])
-        h = h.float()  # heads, InfoNCE and the critic term in float32
+        h = self._recurrent(seq[:, : length + 1 if needs_next else length])
         if cfg.anchors == "last":
             position = anchor[:, None]
         else:
@@ -147,9 +145,7 @@ class Agent:
             c_t = context[:, -1] if cfg.anchors == "last" else context[rows, anchor]
             with torch.no_grad():
                 if cfg.context_mode == "window":
-                    with self._encoder_autocast():
-                        h_next, _ = encoder.recurrent(seq[:, 1 : length + 1])
-                    c_next = encoder.heads(h_next[:, -1].float()).mu
+                    c_next = encoder.heads(self._recurrent(seq[:, 1 : length + 1])[:, -1]).mu
                 else:
                     c_next = encoder.heads(h[rows, anchor + 1]).mu
             b = [self._tensor(x) for x in (windows.obs, windows.act, windows.rew, windows.next_obs,
@@ -166,10 +162,13 @@ class Agent:
         adam_step(self.encoder_optimizer, torch.autograd.grad(loss, self.encoder_parameters))
         return stats
 
-    def _encoder_autocast(self) -> torch.autocast:
-        """bfloat16 autocast for the encoder update's recurrent part when `encoder_precision=bfloat16`."""
-        return torch.autocast(self.device.type, dtype=torch.bfloat16,
-                              enabled=self.config.encoder_precision == "bfloat16")
+    def _recurrent(self, seq: Tensor) -> Tensor:
+        """The encoder's LSTM outputs for the update, in float32 (heads, InfoNCE and the critic term run in
+        float32); computed under bfloat16 autocast when `encoder_precision=bfloat16`."""
+        with torch.autocast(self.device.type, dtype=torch.bfloat16,
+                            enabled=self.config.encoder_precision == "bfloat16"):
+            h, _ = self.encoder.recurrent(seq)
+        return h.float()
 
     # ------------------------------------------------------------------ checkpoints
     def nbytes(self) -> int:
