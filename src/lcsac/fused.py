@@ -38,10 +38,6 @@ class FusedUpdate:
         self.heads = [actor.mean, actor.log_std]
         self.critic = list(sac.critic.layers)
         self.target = list(sac.critic_target.layers)
-        for opt in (sac.q_optimizer, sac.pi_optimizer, sac.alpha_optimizer):
-            if opt is not None:
-                group = opt.param_groups[0]
-                assert group["fused"] and not group["amsgrad"] and group["weight_decay"] == 0, "plain fused Adam"
         self.evaluation, self.improvement = self._policy_evaluation, self._policy_improvement
         self.compiled = compile
         if compile:  # the two phases hold every matrix product and pointwise op; Adam stays outside
@@ -180,7 +176,10 @@ class FusedUpdate:
 def adam_step(optimizer: torch.optim.Adam, grads: list[Tensor]) -> None:
     """`optimizer.step()` with `grads` (in parameter order) for one plain fused-Adam group, without the
     Python wrapping around the kernel (hooks, regrouping by device): it costs as much as the kernel here."""
-    group = optimizer.param_groups[0]
+    (group,) = optimizer.param_groups
+    if not group["fused"] or group["amsgrad"] or group["weight_decay"] or group["maximize"]:
+        raise ValueError("adam_step runs the kernel of plain fused Adam (fused=True, no amsgrad, weight decay "
+                         "or maximize)")
     params = group["params"]
     states = [optimizer.state[p] for p in params]
     if not states[0]:  # the first step creates the state
