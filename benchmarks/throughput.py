@@ -148,10 +148,12 @@ def run_cleanrl(start: int, steps: int, threads: int) -> dict:
     return _result(steps, time.perf_counter() - began)
 
 
-def time_encoder_update(threads: int, updates: int = 30, rounds: int = 3, **overrides) -> tuple[float, float]:
-    """Seconds per LC-SAC encoder update at the paper's defaults (128 windows of 20 steps, LSTM 128), and
-    its matrix-product floor, timed in alternating rounds in one process (best of each), so that the
-    machine's drifting speed affects both alike."""
+def time_encoder_update(threads: int, updates: int = 30, rounds: int = 3, with_floor: bool = True,
+                        **overrides) -> dict[str, float]:
+    """Seconds per LC-SAC encoder update at the paper's defaults (128 windows of 20 steps, LSTM 128) and,
+    with `with_floor`, its matrix-product floor, the LSTM's forward + backward alone, and the LSTM's own
+    products alone; all timed in alternating rounds in one process (best of each), so that the machine's
+    drifting speed affects them alike."""
     import numpy as np
     import torch
 
@@ -164,17 +166,32 @@ def time_encoder_update(threads: int, updates: int = 30, rounds: int = 3, **over
     for t in range(5000):
         agent.context_buffer.add(rng.standard_normal(obs_dim), rng.uniform(-1, 1, act_dim), rng.standard_normal(),
                                  rng.standard_normal(obs_dim), False, t % 1000 == 999)
-    for _ in range(5):
-        agent.update_encoder()
-    gemms = encoder_gemms(obs_dim + act_dim + 1)
-    update_s = floor_s = float("inf")
-    for _ in range(rounds):
-        floor_s = min(floor_s, floor_seconds(gemms, threads, repeats=50))
+    lstm = agent.encoder.lstm
+    x = torch.randn(agent.config.context_batch_size, agent.config.window, lstm.input_size, requires_grad=True)
+
+    def lstm_step():  # what the update asks of the LSTM: outputs, then gradients from the last step's
+        h, _ = lstm(x)
+        torch.autograd.grad(h[:, -1:].sum(), [x, *lstm.parameters()])
+
+    def seconds(fn) -> float:
         began = time.perf_counter()
         for _ in range(updates):
-            agent.update_encoder()
-        update_s = min(update_s, (time.perf_counter() - began) / updates)
-    return update_s, floor_s
+            fn()
+        return (time.perf_counter() - began) / updates
+
+    for _ in range(5):
+        agent.update_encoder()
+        lstm_step()
+    gemms = encoder_gemms(obs_dim + act_dim + 1)
+    lstm_gemms = [g for g in gemms if g[0].startswith("LSTM")]
+    best = dict.fromkeys(("update", "floor", "lstm", "lstm_floor"), float("inf"))
+    for _ in range(rounds):
+        best["update"] = min(best["update"], seconds(agent.update_encoder))
+        if with_floor:
+            best["floor"] = min(best["floor"], floor_seconds(gemms, threads, repeats=50))
+            best["lstm"] = min(best["lstm"], seconds(lstm_step))
+            best["lstm_floor"] = min(best["lstm_floor"], floor_seconds(lstm_gemms, threads, repeats=50))
+    return best
 
 
 def _result(steps: int, seconds: float) -> dict:
@@ -317,14 +334,20 @@ def main() -> None:
         print(f"{name:20} {r['steps_per_s']:>12.1f} {r['updates_per_s']:>10.1f} {r['updates_per_s'] / floor:>9.0%} "
               f"{r['peak_mib']:>9.0f} {ratio:>7} {warmup:>10}")
     with concurrent.futures.ProcessPoolExecutor(max_workers=1, mp_context=ctx) as pool:
-        enc_s, enc_floor_s = pool.submit(time_encoder_update, args.threads).result()
+        enc = pool.submit(time_encoder_update, args.threads).result()
     enc_flops = gemm_flops(encoder_gemms(obs_dim + act_dim + 1))
     print(f"one encoder update: {enc_flops / 1e9:.2f} GFLOP of matrix products; alone they take "
-          f"{enc_floor_s * 1e3:.2f} ms ({enc_flops / enc_floor_s / 1e9:.0f} GFLOP/s); the update takes "
-          f"{enc_s * 1e3:.2f} ms = {enc_floor_s / enc_s:.0%} of that floor")
+          f"{enc['floor'] * 1e3:.2f} ms ({enc_flops / enc['floor'] / 1e9:.0f} GFLOP/s); the update takes "
+          f"{enc['update'] * 1e3:.2f} ms = {enc['floor'] / enc['update']:.0%} of that floor")
+    rest, rest_floor = enc["update"] - enc["lstm"], enc["floor"] - enc["lstm_floor"]
+    print(f"  of which the LSTM's forward + backward (oneDNN): {enc['lstm'] * 1e3:.2f} ms, its own products "
+          f"alone {enc['lstm_floor'] * 1e3:.2f} ms ({enc['lstm_floor'] / enc['lstm']:.0%}); everything else "
+          f"(sampling, input Linear, heads, InfoNCE, Adam): {rest * 1e3:.2f} ms for {rest_floor * 1e3:.2f} ms "
+          "of products")
     with concurrent.futures.ProcessPoolExecutor(max_workers=1, mp_context=ctx) as pool:
-        bf16_s, _ = pool.submit(time_encoder_update, args.threads, encoder_precision="bfloat16").result()
-    print(f"with encoder_precision=bfloat16 it takes {bf16_s * 1e3:.2f} ms ({enc_s / bf16_s:.2f}x faster; "
+        bf16_s = pool.submit(time_encoder_update, args.threads, with_floor=False,
+                             encoder_precision="bfloat16").result()["update"]
+    print(f"with encoder_precision=bfloat16 it takes {bf16_s * 1e3:.2f} ms ({enc['update'] / bf16_s:.2f}x faster; "
           "bfloat16 products, so not comparable with the float32 floor)")
     if "lcsac" in best and "lcsac-sac" in best:
         cost = best["lcsac-sac"]["steps_per_s"] / best["lcsac"]["steps_per_s"]
