@@ -28,9 +28,16 @@ def test_infonce_masks_missing_positives():
     context = torch.tensor([[[1.0]], [[-1.0]], [[5.0]]])
     positives = torch.tensor([[[[1.0, 0.0]]], [[[0.0, 1.0]]], [[[9.0, 9.0]]]])
     valid = torch.tensor([[[True]], [[True]], [[False]]])
+    context.requires_grad_()
     masked, _ = loss_fn(context, positives, valid)
     unmasked, _ = loss_fn(context[:2], positives[:2])
     assert math.isclose(masked.item(), unmasked.item(), rel_tol=1e-6)
+    # and the same gradients: none for the anchor without a positive, nothing non-finite from the masks
+    grad_masked = torch.autograd.grad(masked, [context, loss_fn.W])
+    grad_unmasked = torch.autograd.grad(unmasked, [context, loss_fn.W])
+    assert torch.equal(grad_masked[0][2], torch.zeros(1, 1))
+    torch.testing.assert_close(grad_masked[0][:2], grad_unmasked[0][:2])
+    torch.testing.assert_close(grad_masked[1], grad_unmasked[1])
 
 
 def test_infonce_gradient_reaches_encoder_and_W():

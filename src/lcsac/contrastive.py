@@ -9,7 +9,6 @@ and `accuracy` is how often the positive gets the highest score (chance is 1/N).
 from __future__ import annotations
 
 import torch
-import torch.nn.functional as F
 from torch import Tensor, nn
 
 
@@ -33,14 +32,15 @@ class InfoNCE(nn.Module):
         n, j, k, _ = positives.shape
         projected = torch.einsum("njke,ked->njkd", positives, self.W)  # e W_k
         logits = torch.einsum("njd,mjkd->jknm", context, projected)  # [J, K, anchor n, candidate m]
-        labels = torch.arange(n, device=context.device).expand(j, k, n)
-        if valid is None:
-            logits, labels = logits.reshape(-1, n), labels.reshape(-1)
-        else:
+        if valid is not None:  # by masks and weights, not by selecting rows: no host sync on a GPU
             valid = valid.permute(1, 2, 0)  # [J, K, N]
-            logits = logits.masked_fill(~valid[:, :, None, :], float("-inf"))
-            logits, labels = logits[valid], labels[valid]
+            logits = logits.masked_fill(~valid[:, :, None, :], float("-inf"))  # not offered as negatives
+            logits = logits.masked_fill(~valid[:, :, :, None], 0.0)  # not scored (weight 0), kept finite
         logits = logits - logits.max(dim=-1, keepdim=True).values.detach()
-        loss = F.cross_entropy(logits, labels)
-        accuracy = (logits.argmax(dim=-1) == labels).float().mean()
-        return loss, accuracy
+        # cross-entropy against the diagonal: -log softmax(logits)[n, n]
+        nll = torch.logsumexp(logits, dim=-1) - logits.diagonal(dim1=-2, dim2=-1)  # [J, K, N]
+        hit = (logits.argmax(dim=-1) == torch.arange(n, device=context.device)).float()
+        if valid is None:
+            return nll.mean(), hit.mean()
+        weight = valid.float() / valid.sum()
+        return (nll * weight).sum(), (hit * weight).sum()
