@@ -151,9 +151,9 @@ def run_cleanrl(start: int, steps: int, threads: int) -> dict:
 def time_encoder_update(threads: int, updates: int = 30, rounds: int = 3, with_floor: bool = True,
                         **overrides) -> dict[str, float]:
     """Seconds per LC-SAC encoder update at the paper's defaults (128 windows of 20 steps, LSTM 128) and,
-    with `with_floor`, its matrix-product floor, the LSTM's forward + backward alone, and the LSTM's own
-    products alone; all timed in alternating rounds in one process (best of each), so that the machine's
-    drifting speed affects them alike."""
+    with `with_floor`, its matrix-product floor, the LSTM's forward + backward alone (interleaved call by
+    call with the updates) and the LSTM's own products alone; all in alternating rounds in one process
+    (best round), so that the machine's drifting speed affects them alike."""
     import numpy as np
     import torch
 
@@ -173,11 +173,14 @@ def time_encoder_update(threads: int, updates: int = 30, rounds: int = 3, with_f
         h, _ = lstm(x)
         torch.autograd.grad(h[:, -1:].sum(), [x, *lstm.parameters()])
 
-    def seconds(fn) -> float:
-        began = time.perf_counter()
+    def seconds(*fns) -> list[float]:  # interleaved call by call, so that they share the machine's speed
+        total = [0.0] * len(fns)
         for _ in range(updates):
-            fn()
-        return (time.perf_counter() - began) / updates
+            for i, fn in enumerate(fns):
+                began = time.perf_counter()
+                fn()
+                total[i] += time.perf_counter() - began
+        return [t / updates for t in total]
 
     for _ in range(5):
         agent.update_encoder()
@@ -186,11 +189,14 @@ def time_encoder_update(threads: int, updates: int = 30, rounds: int = 3, with_f
     lstm_gemms = [g for g in gemms if g[0].startswith("LSTM")]
     best = dict.fromkeys(("update", "floor", "lstm", "lstm_floor"), float("inf"))
     for _ in range(rounds):
-        best["update"] = min(best["update"], seconds(agent.update_encoder))
-        if with_floor:
-            best["floor"] = min(best["floor"], floor_seconds(gemms, threads, repeats=50))
-            best["lstm"] = min(best["lstm"], seconds(lstm_step))
-            best["lstm_floor"] = min(best["lstm_floor"], floor_seconds(lstm_gemms, threads, repeats=50))
+        if not with_floor:
+            best["update"] = min(best["update"], *seconds(agent.update_encoder))
+            continue
+        update_s, lstm_s = seconds(agent.update_encoder, lstm_step)
+        if update_s < best["update"]:  # the LSTM's time from the same round as the update's
+            best["update"], best["lstm"] = update_s, lstm_s
+        best["floor"] = min(best["floor"], floor_seconds(gemms, threads, repeats=50))
+        best["lstm_floor"] = min(best["lstm_floor"], floor_seconds(lstm_gemms, threads, repeats=50))
     return best
 
 
