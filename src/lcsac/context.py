@@ -67,7 +67,7 @@ class ContextHistory:
     def _padding_slots(self) -> tuple[torch.Tensor, torch.Tensor]:
         """Slot k = the LSTM state after k steps of zero padding (k = 0 … l-1); also c_0 (l steps)."""
         encoder, hidden = self.encoder, self.encoder.lstm.hidden_size
-        pad = torch.relu(encoder.input(torch.zeros(1, 1, encoder.transition_dim, device=self.device)))
+        pad = encoder.embed(torch.zeros(1, 1, encoder.transition_dim, device=self.device))
         h = c = torch.zeros(1, 1, hidden, device=self.device)
         hs, cs = [h], [c]
         for _ in range(self.window):
@@ -80,7 +80,7 @@ class ContextHistory:
     def _cell(self, e: np.ndarray, slots: int) -> tuple[torch.Tensor, torch.Tensor]:
         """One LSTM step of e_t for `slots` states at once (the same weights nn.LSTM uses)."""
         encoder, lstm = self.encoder, self.encoder.lstm
-        x = torch.relu(encoder.input(torch.from_numpy(e).to(self.device)))
+        x = encoder.embed(torch.from_numpy(e).to(self.device))
         return torch.lstm_cell(x.expand(slots, -1), self._state, lstm.weight_ih_l0, lstm.weight_hh_l0,
                                lstm.bias_ih_l0, lstm.bias_hh_l0)
 

@@ -64,8 +64,11 @@ class ContextEncoder(nn.Module):
     def recurrent(self, transitions: Tensor, state: tuple[Tensor, Tensor] | None = None
                   ) -> tuple[Tensor, tuple[Tensor, Tensor]]:
         """LSTM outputs [B, T, hidden]; the heads can then run on the anchor steps only."""
-        x = torch.relu(self.input(transitions))  # one input projection for the whole sequence
-        return self.lstm(x, state)
+        return self.lstm(self.embed(transitions), state)  # one input projection for the whole sequence
+
+    def embed(self, transitions: Tensor) -> Tensor:
+        """The LSTM's input, relu(Linear(e)), for transitions [..., |e|] (training and acting alike)."""
+        return torch.relu(self.input(transitions))
 
     def heads(self, h: Tensor) -> ContextDistribution:
         """The context heads on LSTM outputs h [..., hidden]."""
