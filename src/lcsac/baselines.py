@@ -16,11 +16,9 @@ import numpy as np
 import torch
 
 from lcsac import checkpoint, envs
-from lcsac.config import Config, ConfigError
+from lcsac.config import SB3_ALGOS, Config, ConfigError
 from lcsac.evaluation import evaluate
 from lcsac.logger import RunLogger
-
-SB3_ALGOS = ("sb3-ppo", "sb3-ddpg", "sb3-td3", "sb3-sac")
 
 
 class _Predictor:

@@ -14,7 +14,7 @@ from pathlib import Path
 
 from lcsac.baselines import make_trainer
 from lcsac.checkpoint import CheckpointError
-from lcsac.config import Config, ConfigError, describe_fields
+from lcsac.config import SB3_ALGOS, Config, ConfigError, describe_fields
 from lcsac.envs import EnvError, describe
 from lcsac.trainer import LCSAC, TrainingError
 
@@ -35,7 +35,7 @@ def build_parser() -> argparse.ArgumentParser:
                                        "tb/ and checkpoint/.",
                            epilog="config fields (set with --set key=value or in --config FILE.yaml):\n"
                                   + describe_fields())
-    train.add_argument("--algo", help="lcsac, sac, sb3-ppo, sb3-ddpg, sb3-td3 or sb3-sac (default: lcsac)")
+    train.add_argument("--algo", help=f"lcsac, sac, {', '.join(SB3_ALGOS)} (default: lcsac)")
     train.add_argument("--env", help="environment id, see 'lcsac envs' (default: lcsac/PointGoal-v0)")
     train.add_argument("--steps", help="environment steps (default: 100000)")
     train.add_argument("--seed", help="random seed (default: 0)")

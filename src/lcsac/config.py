@@ -30,6 +30,9 @@ def _opt(default: Any, help: str, *, choices: tuple[str, ...] | None = None,
     return field(default=default, metadata=meta)
 
 
+SB3_ALGOS = ("sb3-ppo", "sb3-ddpg", "sb3-td3", "sb3-sac")  # Stable-Baselines3 baselines (lcsac.baselines)
+
+
 @dataclass
 class Config:
     """Everything a run needs; `config.yaml` in a run directory is this, fully resolved."""
@@ -37,7 +40,7 @@ class Config:
     # --- the run ---
     algo: str = _opt("lcsac", "algorithm: lcsac (with context), sac (context off, no encoder), or a "
                      "Stable-Baselines3 baseline with its defaults",
-                     choices=("lcsac", "sac", "sb3-ppo", "sb3-ddpg", "sb3-td3", "sb3-sac"))
+                     choices=("lcsac", "sac", *SB3_ALGOS))
     env: str = _opt("lcsac/PointGoal-v0", "Gymnasium environment id")
     steps: int = _opt(100_000, "environment steps to train for", low=1)
     seed: int = _opt(0, "seed for torch, numpy, the environments and the action space", low=0)

@@ -24,7 +24,7 @@ from tqdm import tqdm
 
 from lcsac import checkpoint, envs
 from lcsac.agent import Agent
-from lcsac.config import Config, ConfigError
+from lcsac.config import SB3_ALGOS, Config, ConfigError
 from lcsac.evaluation import evaluate
 from lcsac.logger import RunLogger
 
@@ -61,7 +61,7 @@ class LCSAC:
     def __init__(self, config: Config | None = None, **overrides) -> None:
         config = config or Config()
         self.config = cfg = config.replace(**overrides) if overrides else config
-        if cfg.algo.startswith("sb3-"):
+        if cfg.algo in SB3_ALGOS:
             raise ConfigError(f"algo={cfg.algo} is a Stable-Baselines3 baseline: use lcsac.baselines.Baseline")
         if cfg.device.startswith("cuda") and not torch.cuda.is_available():
             raise ConfigError(f"device={cfg.device}: CUDA is not available on this machine (use cpu)")
