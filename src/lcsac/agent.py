@@ -15,6 +15,7 @@ from lcsac.buffers import ContextBuffer, RLBuffer, WindowBatch
 from lcsac.config import Config
 from lcsac.context import ContextHistory
 from lcsac.contrastive import InfoNCE
+from lcsac.decoder import RewardDecoder
 from lcsac.encoder import ContextEncoder
 from lcsac.fused import FusedUpdate, adam_step
 from lcsac.sac import SAC, Batch
@@ -41,16 +42,22 @@ class Agent:
 
         self.encoder: ContextEncoder | None = None
         self.infonce: InfoNCE | None = None
+        self.decoder: RewardDecoder | None = None
         self.context_buffer: ContextBuffer | None = None
         if cfg.uses_context:
             transition_dim = self.obs_dim + self.act_dim + 1
             self.encoder = ContextEncoder(transition_dim, cfg.context_dim, cfg.encoder_hidden,
                                           probabilistic=cfg.context_type == "probabilistic",
                                           squash=cfg.context_squash == "tanh").to(self.device)
-            positive_dim = self.obs_dim + self.act_dim + 1 if cfg.positive == "sar" else self.obs_dim
-            self.infonce = InfoNCE(positive_dim, cfg.context_dim, cfg.horizon).to(self.device)
-            self.encoder_parameters = [*self.encoder.parameters(), *self.infonce.parameters()]
-            self.encoder_optimizer = torch.optim.Adam(self.encoder_parameters, lr=cfg.lr, fused=True)
+            if cfg.encoder_objective == "infonce":
+                positive_dim = self.obs_dim + self.act_dim + 1 if cfg.positive == "sar" else self.obs_dim
+                self.infonce = InfoNCE(positive_dim, cfg.context_dim, cfg.horizon).to(self.device)
+                objective: torch.nn.Module = self.infonce
+            else:
+                self.decoder = RewardDecoder(cfg.context_dim, self.obs_dim, self.act_dim).to(self.device)
+                objective = self.decoder
+            self.encoder_parameters = [*self.encoder.parameters(), *objective.parameters()]
+            self.encoder_optimizer = torch.optim.Adam(self.encoder_parameters, lr=cfg.encoder_lr, fused=True)
             self.context_buffer = ContextBuffer(cfg.buffer_size, self.obs_dim, self.act_dim)
 
     # ------------------------------------------------------------------ acting
@@ -106,10 +113,36 @@ class Agent:
         contexts = self.encoder(torch.cat([seq[:, :length], seq[:, 1:]]))[0].mu[:, -1]
         return contexts[: len(slots)], contexts[len(slots):]
 
+    @torch.no_grad()
+    def refresh_contexts(self, chunk: int = 4096) -> None:
+        """Recompute every c and c' stored in D_rl with the current encoder (window mode).
+
+        One window per stored step: c'_t = q(e_{t-l+1..t}) is computed, and c_t is c'_{t-1} of the same
+        episode (or the all-padding context at an episode start); only a step whose predecessor has left
+        the FIFO has its c_t computed from its own window.
+        """
+        rl, dc, length = self.rl_buffer, self.context_buffer, self.config.window
+        n = len(rl)
+        if n == 0:
+            return
+        slots = np.arange(n)
+        for start in range(0, n, chunk):
+            part = slots[start : start + chunk]
+            seq = self._tensor(dc.windows(part, length, 1, "window").seq[:, 1:])
+            rl.next_context[part] = self.encoder(seq)[0].mu[:, -1].cpu().numpy()
+        step, offset = dc.global_step(slots), dc.offset[slots]
+        has_prev = (offset > 0) & (step - 1 >= dc.total - n)
+        rl.context[slots[has_prev]] = rl.next_context[(slots[has_prev] - 1) % dc.capacity]
+        pad = self.encoder(torch.zeros(1, length, self.encoder.transition_dim, device=self.device))[0].mu[:, -1]
+        rl.context[slots[offset == 0]] = pad.cpu().numpy()
+        orphans = slots[(offset > 0) & ~has_prev]
+        if len(orphans):
+            rl.context[orphans] = self.recompute_contexts(orphans)[0].cpu().numpy()
+
     def update_encoder(self, windows: WindowBatch | None = None) -> dict[str, Tensor]:
         """Phase 3: one step on J_q(ω) = L_CP + β1·L_critic + β2·KL(q(c|e) ‖ N(0, I)) (eq. 5)."""
         cfg, encoder = self.config, self.encoder
-        assert encoder is not None and self.infonce is not None and self.context_buffer is not None
+        assert encoder is not None and self.context_buffer is not None
         if windows is None:
             windows = self.context_buffer.sample_windows(cfg.context_batch_size, self.rng, cfg.window,
                                                          cfg.horizon, cfg.context_mode)
@@ -132,14 +165,19 @@ class Agent:
         dist = encoder.heads(h_anchor)  # [N, J, d]
         context = dist.sample()
 
-        # Positives: the transition k = 1..horizon steps after each anchor; negatives: the other windows'.
-        ahead = position[:, :, None] + torch.arange(1, cfg.horizon + 1, device=self.device)
-        positives = seq[rows[:, None, None], ahead]  # [N, J, K, |e|]
-        if cfg.positive == "s":
-            positives = positives[..., : self.obs_dim]
-        loss_infonce, accuracy = self.infonce(context, positives, valid[rows[:, None, None], ahead])
-        loss = loss_infonce
-        stats = {"loss_infonce": loss_infonce.detach(), "infonce_acc": accuracy.detach()}
+        if self.infonce is not None:
+            # Positives: the transition k = 1..horizon steps after each anchor; negatives: the other windows'.
+            ahead = position[:, :, None] + torch.arange(1, cfg.horizon + 1, device=self.device)
+            positives = seq[rows[:, None, None], ahead]  # [N, J, K, |e|]
+            if cfg.positive == "s":
+                positives = positives[..., : self.obs_dim]
+            loss_infonce, accuracy = self.infonce(context, positives, valid[rows[:, None, None], ahead])
+            loss = loss_infonce
+            stats = {"loss_infonce": loss_infonce.detach(), "infonce_acc": accuracy.detach()}
+        else:  # rewards at every step of the segment (the window and `horizon` steps on) from c_t
+            loss_reward, error = self.decoder(context[:, -1], seq, valid)
+            loss = loss_reward
+            stats = {"loss_reward": loss_reward.detach(), "reward_mae": error.detach()}
 
         if cfg.beta_critic > 0:  # L_critic with encoder contexts, so its gradient reaches ω
             c_t = context[:, -1] if cfg.anchors == "last" else context[rows, anchor]
@@ -185,7 +223,8 @@ class Agent:
         if self.sac.alpha_optimizer is not None:
             parts["alpha_optimizer"] = self.sac.alpha_optimizer
         if self.encoder is not None:
-            parts.update(encoder=self.encoder, infonce=self.infonce, encoder_optimizer=self.encoder_optimizer)
+            parts.update(encoder=self.encoder, encoder_optimizer=self.encoder_optimizer)
+            parts.update({"infonce": self.infonce} if self.infonce is not None else {"decoder": self.decoder})
         return parts
 
     def state_dict(self) -> dict:

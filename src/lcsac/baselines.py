@@ -59,8 +59,8 @@ class Baseline:
         self.config = cfg = config
         cls = _sb3_class(cfg.algo)
         torch.set_num_threads(cfg.threads or 1)
-        self.env = envs.make(cfg.env, cfg.max_episode_steps)
-        self.eval_env = envs.make(cfg.env, cfg.max_episode_steps)
+        self.env = envs.make_for_run(cfg.env, cfg.max_episode_steps, cfg.history_length)
+        self.eval_env = envs.make_for_run(cfg.env, cfg.max_episode_steps, cfg.history_length)
         self.eval_env.reset(seed=cfg.seed + 1_000_003)
         self.model = cls("MlpPolicy", self.env, seed=cfg.seed, device=cfg.device, verbose=0)
         self.step = 0

@@ -35,6 +35,7 @@ def build_parser() -> argparse.ArgumentParser:
                                        "tb/ and checkpoint/.",
                            epilog="config fields (set with --set key=value or in --config FILE.yaml):\n"
                                   + describe_fields())
+    train.add_argument("--preset", help="lcsac (default: the best measured configuration) or paper (SPEC §1)")
     train.add_argument("--algo", help=f"lcsac, sac, {', '.join(SB3_ALGOS)} (default: lcsac)")
     train.add_argument("--env", help="environment id, see 'lcsac envs' (default: lcsac/PointGoal-v0)")
     train.add_argument("--steps", help="environment steps (default: 100000)")
@@ -70,6 +71,13 @@ def build_parser() -> argparse.ArgumentParser:
         if name == "plot":
             p.add_argument("--out", type=Path, default=None, help="figure path (.png; an .svg is written too)")
 
+    pr = sub.add_parser("probe", help="how much of the hidden task a run's contexts carry: probe_r2 (JSON) "
+                        "and a PCA picture of the contexts coloured by task")
+    pr.add_argument("run_dir", type=Path)
+    pr.add_argument("--episodes", type=int, default=40, help="evaluation episodes to collect (default: 40)")
+    pr.add_argument("--out", type=Path, default=None, help="figure path (default: RUN_DIR/contexts.png)")
+    pr.add_argument("--device", default=None, help="torch device (default: the run's)")
+
     ev = sub.add_parser("eval", help="evaluate a run's final checkpoint; prints one JSON line")
     ev.add_argument("run_dir", type=Path)
     ev.add_argument("--episodes", type=int, default=None, help="episodes (default: the run's eval_episodes)")
@@ -79,7 +87,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 def config_from_args(args: argparse.Namespace) -> Config:
     config = Config.from_yaml(args.config) if args.config else Config()
-    direct = {k: getattr(args, k) for k in ("algo", "env", "steps", "seed", "device")
+    direct = {k: getattr(args, k) for k in ("preset", "algo", "env", "steps", "seed", "device")
               if getattr(args, k) is not None}
     values = {k: Config.parse_assignment(f"{k}={v}")[1] if k in ("steps", "seed") else v
               for k, v in direct.items()}
@@ -94,7 +102,7 @@ def _train(args: argparse.Namespace) -> int:
     if args.resume is not None:
         if args.out is not None and args.out.resolve() != args.resume.resolve():
             raise ConfigError("--resume DIR continues the run in DIR; leave out --out (or give the same DIR)")
-        if args.config or args.algo or args.env or args.seed:
+        if args.config or args.algo or args.env or args.seed or args.preset:
             raise ConfigError("--resume takes the run's own config.yaml; only --steps, --device and "
                               "--set threads=N may change")
         changes = dict(Config.parse_assignment(text) for text in args.set)
@@ -147,6 +155,30 @@ def _eval(args: argparse.Namespace) -> int:
         raise ConfigError(f"--episodes={args.episodes}: must be >= 1")
     model = LCSAC.load(args.run_dir, device=args.device)
     print(json.dumps(model.evaluate(args.episodes)))
+    return 0
+
+
+def _probe(args: argparse.Namespace) -> int:
+    from lcsac.evaluation import ContextSamples
+    from lcsac.probe import plot_contexts
+
+    if args.episodes < 2:
+        raise ConfigError(f"--episodes={args.episodes}: the probe needs >= 2 (it fits on half, scores on half)")
+    model = LCSAC.load(args.run_dir, device=args.device)
+    if model.agent.encoder is None:
+        raise ConfigError(f"{args.run_dir}: algo={model.config.algo} has no context to probe")
+    samples = ContextSamples()
+    result = model.evaluate(args.episodes, samples)
+    if not samples.contexts:
+        raise ConfigError(f"{model.config.env}: reports no info['hidden_task'], so there is nothing to probe")
+    contexts, tasks, _ = samples.arrays()
+    out = args.out or args.run_dir / "contexts.png"
+    title = f"{model.config.env}, {args.run_dir.name}, step {model.step}: probe_r2 = {result['probe_r2']}"
+    fig = plot_contexts(contexts, tasks, title)
+    fig.savefig(out.with_suffix(".png"), dpi=150)
+    fig.savefig(out.with_suffix(".svg"))
+    print(json.dumps({"step": model.step, "episodes": args.episodes, **result,
+                      "figure": str(out.with_suffix(".png"))}))
     return 0
 
 
@@ -225,7 +257,7 @@ def _envs(args: argparse.Namespace) -> int:
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
-        commands = {"train": _train, "eval": _eval, "envs": _envs, "run": _run, "plot": _plot,
+        commands = {"train": _train, "eval": _eval, "probe": _probe, "envs": _envs, "run": _run, "plot": _plot,
                     "summarize": _summarize}
         return commands[args.command](args)
     except (ConfigError, EnvError, CheckpointError) as e:

@@ -32,12 +32,29 @@ def _opt(default: Any, help: str, *, choices: tuple[str, ...] | None = None,
 
 SB3_ALGOS = ("sb3-ppo", "sb3-ddpg", "sb3-td3", "sb3-sac")  # Stable-Baselines3 baselines (lcsac.baselines)
 
+# SPEC §1, the paper's algorithm and hyperparameters: `preset: paper` starts from these instead of the
+# lcsac defaults (which differ where a measurement said so; README, "Defaults").
+PAPER = {
+    "batch_size": 128, "lr": 3e-4, "gamma": 0.99, "tau": 0.005, "alpha": 0.2, "autotune_alpha": False,
+    "hidden_sizes": [256, 256], "buffer_size": 1_000_000, "update_start": 2000, "rl_update_every": 50,
+    "rl_updates_per_step": 1.0, "history_length": 0,
+    "context_dim": 5, "context_type": "deterministic", "context_mode": "window", "context_squash": "none",
+    "window": 20, "positive": "sar", "encoder_objective": "infonce", "anchors": "last", "horizon": 1,
+    "beta_critic": 0.0, "beta_kl": 0.0, "freeze_encoder": False, "recompute_context": False,
+    "refresh_contexts": False, "encoder_lr": 3e-4, "encoder_hidden": 128, "context_batch_size": 128,
+    "context_update_every": 5000, "context_updates_per_step": 1.0, "eval_every": 10_000, "eval_episodes": 10,
+}
+PRESETS: dict[str, dict[str, Any]] = {"lcsac": {}, "paper": PAPER}
+
 
 @dataclass
 class Config:
     """Everything a run needs; `config.yaml` in a run directory is this, fully resolved."""
 
     # --- the run ---
+    preset: str = _opt("lcsac", "where the defaults come from: lcsac (the best measured configuration) or "
+                       "paper (exactly SPEC §1, the published LC-SAC); fields set explicitly still win",
+                       choices=tuple(PRESETS))
     algo: str = _opt("lcsac", "algorithm: lcsac (with context), sac (context off, no encoder), or a "
                      "Stable-Baselines3 baseline with its defaults",
                      choices=("lcsac", "sac", *SB3_ALGOS))
@@ -49,12 +66,14 @@ class Config:
 
     # --- SAC (paper eqs. 6-8) ---
     batch_size: int = _opt(128, "SAC mini-batch size", low=1)
-    lr: float = _opt(3e-4, "Adam learning rate of actor, critics and encoder", low=0, low_open=True)
+    lr: float = _opt(3e-4, "Adam learning rate of actor and critics", low=0, low_open=True)
     gamma: float = _opt(0.99, "discount factor", low=0, high=1, low_open=True)
     tau: float = _opt(0.005, "Polyak coefficient of the target critics", low=0, high=1, low_open=True)
     alpha: float = _opt(0.2, "entropy coefficient (initial value when autotune_alpha)", low=0)
     autotune_alpha: bool = _opt(False, "tune alpha towards entropy -|A| instead of keeping it fixed")
     hidden_sizes: list = _opt([256, 256], "hidden layer sizes of the actor and critic MLPs")
+    history_length: int = _opt(0, "K: SAC sees concat(s, the last K transitions (s, a, r)), zeros before the "
+                               "episode start (the raw-history baseline; 0: off)", low=0)
     buffer_size: int = _opt(1_000_000, "capacity (transitions) of each replay buffer, D_c and D_rl (rlbs)",
                             low=1)
     update_start: int = _opt(2000, "random actions and no updates for this many steps", low=0)
@@ -76,14 +95,23 @@ class Config:
     window: int = _opt(20, "l: transitions per context window", low=1)
     positive: str = _opt("sar", "what the context predicts: next (s, a, r) or next s alone",
                          choices=("sar", "s"))
+    encoder_objective: str = _opt("infonce", "infonce: predict the next transition against in-batch "
+                                  "negatives (paper eq. 4); reward: decode the reward at every step of the "
+                                  "window and `horizon` steps after it from (c, s, a) (task-discriminative)",
+                                  choices=("infonce", "reward"))
     anchors: str = _opt("last", "InfoNCE anchors: last step of each window, or every step",
                         choices=("last", "all"))
-    horizon: int = _opt(1, "k: predict the next k transitions (one W_k each)", low=1)
+    horizon: int = _opt(1, "k: predict the next k transitions (infonce: one W_k each; reward: rewards up to k "
+                        "steps after the window)", low=1)
     beta_critic: float = _opt(0.0, "beta_1: weight of the critic loss in the encoder objective", low=0)
     beta_kl: float = _opt(0.0, "beta_2: weight of KL(q(c|e) || N(0, I)) (probabilistic context)", low=0)
     freeze_encoder: bool = _opt(False, "never train the encoder (reproduces the authors' released code)")
     recompute_context: bool = _opt(False, "recompute c and c' of each SAC batch with the current encoder "
                                    "(window mode; the paper found it unstable, so off by default)")
+    refresh_contexts: bool = _opt(False, "after every encoder burst recompute every c, c' stored in D_rl with "
+                                  "the new encoder (window mode): SAC sees one encoder's contexts at a time")
+    encoder_lr: float = _opt(3e-4, "Adam learning rate of the encoder (and W or the reward decoder)",
+                             low=0, low_open=True)
     encoder_hidden: int = _opt(128, "width of the encoder's Linear-LSTM-Linear layers", low=1)
     encoder_precision: str = _opt("float32", "bfloat16 runs the encoder update's Linear and LSTM under "
                                   "autocast (about 2x faster on CPUs with AMX; slightly different numbers); "
@@ -117,10 +145,14 @@ class Config:
                               f"context_batch_size ({max(self.batch_size, self.context_batch_size)})")
             if self.autotune_alpha and self.alpha <= 0:
                 errors.append(f"alpha={self.alpha}: autotune_alpha needs an initial alpha > 0")
+            if self.refresh_contexts and self.context_mode != "window":
+                errors.append("refresh_contexts=True: needs context_mode=window")
             if self.recompute_context and self.context_mode != "window":
                 errors.append("recompute_context=True: needs context_mode=window")
             if self.compile and self.sac_update != "fused":
                 errors.append("compile=True: compiles the fused update; needs sac_update=fused")
+            if self.encoder_objective == "reward" and self.anchors != "last":
+                errors.append("encoder_objective=reward: decodes from one context per window; needs anchors=last")
             if self.beta_kl > 0 and self.context_type != "probabilistic":
                 errors.append(f"beta_kl={self.beta_kl}: the KL term needs context_type=probabilistic")
         if errors:
@@ -138,7 +170,10 @@ class Config:
     # ------------------------------------------------------------------ conversion
     @classmethod
     def from_dict(cls, values: dict[str, Any], base: Config | None = None) -> Config:
-        """`base` (or the defaults) updated with `values`; unknown keys and bad values raise ConfigError."""
+        """`base` (or the defaults) updated with `values`; unknown keys and bad values raise ConfigError.
+
+        A `preset` among `values` is applied first (its fields replace those of `base`), then the other values.
+        """
         known = {f.name: f for f in fields(cls)}
         unknown = [k for k in values if k not in known]
         if unknown:
@@ -147,6 +182,11 @@ class Config:
             hint = f" (did you mean {', '.join(close)}?)" if close else ""
             raise ConfigError(f"unknown config key '{key}'{hint}; known keys: {', '.join(known)}")
         merged = dataclasses.asdict(base) if base is not None else {}
+        if "preset" in values:
+            preset = values["preset"]
+            if preset not in PRESETS:
+                raise ConfigError(f"preset={preset!r}: allowed values are {', '.join(PRESETS)}")
+            merged.update(PRESETS[preset])
         for key, raw in values.items():
             merged[key] = _coerce(known[key], raw)
         return cls(**merged)
@@ -183,13 +223,36 @@ class Config:
         return key.strip(), parsed
 
 
+def defaults() -> dict[str, Any]:
+    """Every field's lcsac default."""
+    return {f.name: f.default if f.default is not dataclasses.MISSING else f.default_factory() for f in fields(Config)}
+
+
+PRESETS["lcsac"] = {key: defaults()[key] for key in PAPER}  # switching back from paper restores these
+
+# Where the lcsac defaults depart from the paper, and the measurement that says why (README, "Defaults").
+DEPARTURES: dict[str, str] = {
+    "context_squash": "unbounded contexts make SAC diverge on PointGoal (|c| ~ 16 after one burst)",
+}
+
+
+def paper_differences() -> dict[str, tuple[Any, Any]]:
+    """field -> (lcsac default, paper value) for every field where the two differ."""
+    d = defaults()
+    return {key: (d[key], value) for key, value in PAPER.items() if d[key] != value}
+
+
 def describe_fields() -> str:
-    """Every config field with its default and help, for `lcsac train --help`."""
+    """Every config field with its default and help, for `lcsac train --help`; where the paper's value
+    differs, it is given with the measured reason for the departure."""
     lines = []
+    differ = paper_differences()
     for f in fields(Config):
-        default = f.default if f.default is not dataclasses.MISSING else f.default_factory()
+        default = defaults()[f.name]
         allowed = f" {{{'|'.join(f.metadata['choices'])}}}" if f.metadata["choices"] else ""
         lines.append(f"  {f.name}{allowed} = {default!r}\n      {f.metadata['help']}")
+        if f.name in differ:
+            lines.append(f"      paper: {differ[f.name][1]!r} ({DEPARTURES.get(f.name, 'see README')})")
     return "\n".join(lines)
 
 

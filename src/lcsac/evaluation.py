@@ -1,26 +1,49 @@
 """Evaluation by the paper's protocol: deterministic (mean) action, c = mu, a fresh history per episode,
-on an environment object separate from the training one; success rate where `info` reports `success`."""
+on an environment object separate from the training one; success rate where `info` reports `success`,
+and the context probe (`probe_r2`, lcsac.probe) where the env reports its hidden task."""
 
 from __future__ import annotations
+
+from dataclasses import dataclass, field
 
 import gymnasium as gym
 import numpy as np
 
 from lcsac.agent import Agent
+from lcsac.probe import probe_r2
 
 
-def evaluate(agent: Agent, env: gym.Env, episodes: int) -> dict[str, float | None]:
-    """Mean and std of the episode return over `episodes`; `success_mean` is None if the env has none.
+@dataclass
+class ContextSamples:
+    """The contexts acted with from each episode's 2nd step on, with the hidden task then in force."""
+
+    contexts: list[np.ndarray] = field(default_factory=list)
+    tasks: list[np.ndarray] = field(default_factory=list)
+    episodes: list[int] = field(default_factory=list)
+
+    def arrays(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        return np.array(self.contexts), np.array(self.tasks), np.array(self.episodes)
+
+
+def evaluate(agent: Agent, env: gym.Env, episodes: int, samples: ContextSamples | None = None
+             ) -> dict[str, float | None]:
+    """Mean and std of the episode return over `episodes`; `success_mean` is None if the env has none,
+    `probe_r2` is None without a context or a hidden task. `samples` (optional) receives the contexts.
 
     `agent` needs only `history(training)` and `act(obs, context, deterministic)` (the SB3 baselines
     pass an adapter with no context)."""
     returns, successes = [], []
-    for _ in range(episodes):
-        obs, _ = env.reset()
+    samples = samples if samples is not None else ContextSamples()
+    for episode in range(episodes):
+        obs, info = env.reset()
         history = agent.history(training=False)
         context = history.reset() if history is not None else np.zeros(0, np.float32)
-        total, success, done = 0.0, None, False
+        total, success, done, t = 0.0, None, False, 0
         while not done:
+            if t >= 1 and context.size and "hidden_task" in info:
+                samples.contexts.append(context)
+                samples.tasks.append(np.ravel(info["hidden_task"]).astype(np.float32))
+                samples.episodes.append(episode)
             act = agent.act(obs, context, deterministic=True)
             next_obs, rew, terminated, truncated, info = env.step(act)
             total += float(rew)
@@ -28,9 +51,11 @@ def evaluate(agent: Agent, env: gym.Env, episodes: int) -> dict[str, float | Non
                 success = max(success or 0.0, float(info["success"]))
             if history is not None:
                 context = history.push(obs, act, float(rew))
-            obs, done = next_obs, terminated or truncated
+            obs, done, t = next_obs, terminated or truncated, t + 1
         returns.append(total)
         if success is not None:
             successes.append(success)
+    r2 = probe_r2(*samples.arrays()) if samples.contexts else None
     return {"return_mean": float(np.mean(returns)), "return_std": float(np.std(returns)),
-            "success_mean": float(np.mean(successes)) if successes else None}
+            "success_mean": float(np.mean(successes)) if successes else None,
+            "probe_r2": None if r2 is None else round(r2, 4)}

@@ -6,7 +6,7 @@ import csv
 import os
 from pathlib import Path
 
-EVAL_COLUMNS = ["step", "return_mean", "return_std", "success_mean", "wall_s"]
+EVAL_COLUMNS = ["step", "return_mean", "return_std", "success_mean", "probe_r2", "wall_s"]
 
 
 class RunLogger:
@@ -43,7 +43,7 @@ class RunLogger:
     def eval_row(self, row: dict) -> None:
         self._write(self._eval, [row.get(c) for c in EVAL_COLUMNS])
         self.rows[0] += 1
-        for key in ("return_mean", "return_std", "success_mean"):
+        for key in ("return_mean", "return_std", "success_mean", "probe_r2"):
             if row.get(key) is not None:
                 self.tb.add_scalar(f"eval/{key}", row[key], row["step"])
 

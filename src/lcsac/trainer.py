@@ -25,7 +25,7 @@ from tqdm import tqdm
 from lcsac import checkpoint, envs
 from lcsac.agent import Agent
 from lcsac.config import SB3_ALGOS, Config, ConfigError
-from lcsac.evaluation import evaluate
+from lcsac.evaluation import ContextSamples, evaluate
 from lcsac.logger import RunLogger
 
 RESUMABLE_CHANGES = ("steps", "device", "threads")  # config fields a resume may change
@@ -67,8 +67,8 @@ class LCSAC:
             raise ConfigError(f"device={cfg.device}: CUDA is not available on this machine (use cpu)")
         torch.set_num_threads(cfg.threads or available_cores())
         seed_everything(cfg.seed)
-        self.env = envs.make(cfg.env, cfg.max_episode_steps)
-        self.eval_env = envs.make(cfg.env, cfg.max_episode_steps)
+        self.env = envs.make_for_run(cfg.env, cfg.max_episode_steps, cfg.history_length)
+        self.eval_env = envs.make_for_run(cfg.env, cfg.max_episode_steps, cfg.history_length)
         self.env.action_space.seed(cfg.seed)
         self.eval_env.action_space.seed(cfg.seed + 1)
         self.eval_env.reset(seed=cfg.seed + 1_000_003)  # its own stream, independent of training
@@ -93,8 +93,11 @@ class LCSAC:
         """About the size of one checkpoint."""
         return self.agent.nbytes()
 
-    def evaluate(self, episodes: int | None = None) -> dict[str, float | None]:
-        return evaluate(self.agent, self.eval_env, episodes or self.config.eval_episodes)
+    def evaluate(self, episodes: int | None = None, samples: ContextSamples | None = None
+                 ) -> dict[str, float | None]:
+        """Return mean and std, success rate and `probe_r2` (None where they do not apply); `samples`
+        receives the contexts acted with and the hidden tasks (for `lcsac probe`)."""
+        return evaluate(self.agent, self.eval_env, episodes or self.config.eval_episodes, samples)
 
     def learn(self, out: str | Path | None = None, progress: bool | None = None) -> list[dict]:
         """Train up to `config.steps` env steps; returns the evaluation rows (also in `out/eval.csv`).
@@ -180,6 +183,8 @@ class LCSAC:
         if train_encoder and self.step % cfg.context_update_every == 0:
             n = cfg.burst(cfg.context_update_every, cfg.context_updates_per_step)
             self._collect([agent.update_encoder() for _ in range(n)])
+            if cfg.refresh_contexts:
+                agent.refresh_contexts()
             self.context = self.history.refresh()  # act with the updated encoder from now on
 
     def _collect(self, burst: list[dict[str, torch.Tensor]]) -> None:
@@ -230,7 +235,8 @@ class LCSAC:
         self.config.to_yaml(out / "config.yaml")
         columns = ["loss_q", "loss_pi", "alpha", "q_mean", "entropy"]
         if self.agent.encoder is not None:
-            columns += ["loss_infonce", "infonce_acc"]
+            columns += (["loss_infonce", "infonce_acc"] if self.config.encoder_objective == "infonce"
+                        else ["loss_reward", "reward_mae"])
             columns += ["loss_kl"] if self.config.beta_kl > 0 else []
             columns += ["loss_critic_encoder"] if self.config.beta_critic > 0 else []
         return RunLogger(out, [*columns, "episode_return", "steps_per_s"], keep_rows=self._log_rows)

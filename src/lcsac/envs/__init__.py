@@ -2,11 +2,14 @@
 
     FAMILY/NAME?key=value&key=value
 
-    lcsac/PointGoal-v0                      n_goals, episode_steps
-    metaworld/TASK-v3-N, metaworld/TASK-v3  task_seed, test_tasks=train|held_out
+    lcsac/PointGoal-v0                      n_goals, episode_steps, reveal
+    metaworld/TASK-v3-N, metaworld/TASK-v3  task_seed, test_tasks=train|held_out, reveal
     mujoco/Hopper-v5 (HalfCheetah, Ant, Humanoid, Walker2d)
-    nonstationary/HalfCheetah-v5?params=mass,damping&scale=0.5:2&every=episode   (or every=K)
-    metarl/cheetah-vel-v5?scale=0:3, metarl/cheetah-dir-v5                         every
+    nonstationary/HalfCheetah-v5?params=mass,damping&scale=0.5:2&every=episode   (or every=K), reveal
+    metarl/cheetah-vel-v5?scale=0:3, metarl/cheetah-dir-v5                         every, reveal
+
+Families whose task is hidden report it as `info["hidden_task"]` (a float vector); `reveal=true` puts it
+into the observation, which makes SAC the oracle that knows the task.
 
 Any other registered Gymnasium id with Box spaces (`Pendulum-v1`, `HalfCheetah-v5`) works as it is.
 """
@@ -61,6 +64,19 @@ def _range(key: str, value: str, positive: bool) -> tuple[float, float]:
     return lo, hi
 
 
+def _flag(opts: dict[str, str], key: str = "reveal") -> bool:
+    value = opts.pop(key, "false").lower()
+    if value not in ("true", "false", "1", "0"):
+        raise EnvError(f"option {key}={value!r}: expected true or false")
+    return value in ("true", "1")
+
+
+def _revealed(env: gym.Env, reveal: bool) -> gym.Env:
+    from lcsac.envs.wrappers import RevealTask
+
+    return RevealTask(env) if reveal else env
+
+
 def _every(value: str) -> int | None:
     return None if value == "episode" else _int("every", value, low=1)
 
@@ -68,10 +84,11 @@ def _every(value: str) -> int | None:
 def _build_point_goal(name: str, opts: dict[str, str], max_steps: int) -> gym.Env:
     if name != "PointGoal-v0":
         raise EnvError(f"unknown lcsac environment '{name}'; available: PointGoal-v0")
+    reveal = _flag(opts)
     kwargs = {k: _int(k, v, low=1) for k, v in opts.items()}
     if max_steps:
         kwargs["episode_steps"] = max_steps
-    return PointGoalEnv(**kwargs)  # it passes check_env: no checker wrappers on the hot path
+    return _revealed(PointGoalEnv(**kwargs), reveal)  # passes check_env: no checker wrappers on the hot path
 
 
 def _build_metaworld(name: str, opts: dict[str, str], max_steps: int) -> gym.Env:
@@ -86,11 +103,12 @@ def _build_metaworld(name: str, opts: dict[str, str], max_steps: int) -> gym.Env
     if task not in names:
         raise EnvError(f"unknown Meta-World task '{task}'; v3 tasks: {', '.join(names)}")
     n_tasks = _int("N", n, low=1) if n is not None else None
+    reveal = _flag(opts)
     test_tasks = opts.get("test_tasks", "train")
     if test_tasks not in ("train", "held_out"):
         raise EnvError(f"option test_tasks={test_tasks!r}: allowed values are train, held_out")
     return MetaWorldTasks(task, n_tasks, task_seed=_int("task_seed", opts.get("task_seed", "0")),
-                          test_tasks=test_tasks, max_episode_steps=max_steps or 500)
+                          test_tasks=test_tasks, max_episode_steps=max_steps or 500, reveal=reveal)
 
 
 def _build_mujoco(name: str, opts: dict[str, str], max_steps: int) -> gym.Env:
@@ -102,44 +120,49 @@ def _build_mujoco(name: str, opts: dict[str, str], max_steps: int) -> gym.Env:
 def _build_nonstationary(name: str, opts: dict[str, str], max_steps: int) -> gym.Env:
     from lcsac.envs.dynamics import PARAMS, NonStationaryDynamics
 
+    reveal = _flag(opts)
     params = tuple(opts.get("params", ",".join(PARAMS)).split(","))
     unknown = [p for p in params if p not in PARAMS]
     if unknown or not params:
         raise EnvError(f"option params={','.join(params)}: choose from {', '.join(PARAMS)}")
     low, high = _range("scale", opts.get("scale", "0.5:2"), positive=True)
-    return NonStationaryDynamics(_build_mujoco(name, {}, max_steps), params, low, high,
-                                 _every(opts.get("every", "episode")))
+    return _revealed(NonStationaryDynamics(_build_mujoco(name, {}, max_steps), params, low, high,
+                                           _every(opts.get("every", "episode"))), reveal)
 
 
 def _build_metarl(name: str, opts: dict[str, str], max_steps: int) -> gym.Env:
     from lcsac.envs.dynamics import CheetahTarget
 
+    reveal = _flag(opts)
     kinds = {"cheetah-vel-v5": "vel", "cheetah-dir-v5": "dir"}
     if name not in kinds:
         raise EnvError(f"unknown metarl environment '{name}'; available: {', '.join(kinds)}")
     if "scale" in opts and kinds[name] == "dir":
         raise EnvError("option scale: only cheetah-vel-v5 takes a velocity range")
     low, high = _range("scale", opts.get("scale", "0:3"), positive=False)
-    return CheetahTarget(_gym_make("HalfCheetah-v5", max_steps), kinds[name], low, high,
-                         _every(opts.get("every", "episode")))
+    return _revealed(CheetahTarget(_gym_make("HalfCheetah-v5", max_steps), kinds[name], low, high,
+                                   _every(opts.get("every", "episode"))), reveal)
 
 
+_REVEAL = "true: append the hidden task to the observation (the oracle) (false)"
 FAMILIES = {f.name: f for f in (
     Family("lcsac", (POINT_GOAL_ID, "lcsac/PointGoal-v0?n_goals=4"),
-           {"n_goals": "number of hidden goals (10)", "episode_steps": "steps per episode (50)"}, _build_point_goal),
+           {"n_goals": "number of hidden goals (10)", "episode_steps": "steps per episode (50)",
+            "reveal": _REVEAL}, _build_point_goal),
     Family("metaworld", ("metaworld/push-v3-10", "metaworld/reach-v3-1", "metaworld/pick-place-v3?task_seed=3",
                          "metaworld/push-v3-10?test_tasks=held_out"),
            {"task_seed": "seed of the N tasks drawn (0)",
-            "test_tasks": "train (evaluate on the training tasks) or held_out"}, _build_metaworld),
+            "test_tasks": "train (evaluate on the training tasks) or held_out",
+            "reveal": "true: write the goal into its observation slots (the oracle) (false)"}, _build_metaworld),
     Family("mujoco", tuple(f"mujoco/{t}" for t in MUJOCO_TASKS), {}, _build_mujoco),
     Family("nonstationary", ("nonstationary/HalfCheetah-v5",
                              "nonstationary/Hopper-v5?params=mass,damping&scale=0.5:2&every=200"),
            {"params": "comma list of mass, damping, friction, gravity (all)",
             "scale": "LOW:HIGH range of the log-uniform factors (0.5:2)",
-            "every": "episode, or K to redraw every K steps (episode)"}, _build_nonstationary),
+            "every": "episode, or K to redraw every K steps (episode)", "reveal": _REVEAL}, _build_nonstationary),
     Family("metarl", ("metarl/cheetah-vel-v5?scale=0:3", "metarl/cheetah-dir-v5"),
            {"scale": "LOW:HIGH target velocity range, cheetah-vel only (0:3)",
-            "every": "episode, or K to redraw every K steps (episode)"}, _build_metarl),
+            "every": "episode, or K to redraw every K steps (episode)", "reveal": _REVEAL}, _build_metarl),
 )}
 
 
@@ -179,6 +202,16 @@ def make(env_id: str, max_episode_steps: int = 0, **options) -> gym.Env:
     return env
 
 
+def make_for_run(env_id: str, max_episode_steps: int = 0, history_length: int = 0) -> gym.Env:
+    """`make`, then the run's observation wrapper: the last `history_length` transitions appended."""
+    env = make(env_id, max_episode_steps)
+    if history_length:
+        from lcsac.envs.wrappers import TransitionHistory
+
+        env = TransitionHistory(env, history_length)
+    return env
+
+
 def describe() -> str:
     """Every family with its examples and options, for `lcsac envs`."""
     lines = ["Environment ids: FAMILY/NAME?key=value&key=value, or any registered Gymnasium id.", ""]
@@ -190,4 +223,4 @@ def describe() -> str:
     return "\n".join(lines)
 
 
-__all__ = ["FAMILIES", "POINT_GOAL_ID", "EnvError", "PointGoalEnv", "describe", "make"]
+__all__ = ["FAMILIES", "POINT_GOAL_ID", "EnvError", "PointGoalEnv", "describe", "make", "make_for_run"]

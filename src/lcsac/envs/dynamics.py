@@ -6,6 +6,9 @@ the middle of an episode). Each draw is applied to the nominal values, so nothin
 carries the current factors. `CheetahTarget` changes HalfCheetah's reward instead: a target velocity
 (`cheetah-vel`) or a direction (`cheetah-dir`) per episode. Both draw from the env's own `np_random`,
 so they are seeded by `reset(seed=...)` and saved with the run's checkpoints.
+
+`info["hidden_task"]` is the task in force for the next step (after any redraw): the log of each factor,
+or the target velocity / direction.
 """
 
 from __future__ import annotations
@@ -44,6 +47,7 @@ class _Resampling(gym.Wrapper, gym.utils.RecordConstructorArgs):
         obs, info = self.env.reset(options=options)
         self._t = 0
         info.update(self.describe())
+        info["hidden_task"] = self.hidden_task()
         return obs, info
 
     def step(self, action):
@@ -53,12 +57,16 @@ class _Resampling(gym.Wrapper, gym.utils.RecordConstructorArgs):
         info.update(self.describe())  # the factors that produced this step (new objects every call)
         if self.every and self._t % self.every == 0:
             self.resample()
+        info["hidden_task"] = self.hidden_task()
         return obs, rew, terminated, truncated, info
 
     def resample(self) -> None:
         raise NotImplementedError
 
     def describe(self) -> dict:
+        raise NotImplementedError
+
+    def hidden_task(self) -> np.ndarray:
         raise NotImplementedError
 
     def reward(self, rew: float, info: dict) -> float:
@@ -77,6 +85,7 @@ class NonStationaryDynamics(_Resampling):
         self.params, self.low, self.high = tuple(params), low, high
         self.nominal = {p: _field(model, p).copy() for p in self.params}
         self.factors = {p: 1.0 for p in self.params}
+        self.hidden_task_dim = len(self.params)
 
     def resample(self) -> None:
         log_low, log_high = math.log(self.low), math.log(self.high)
@@ -95,6 +104,9 @@ class NonStationaryDynamics(_Resampling):
     def describe(self) -> dict:
         return {"dynamics": dict(self.factors)}
 
+    def hidden_task(self) -> np.ndarray:
+        return np.log([self.factors[p] for p in self.params]).astype(np.float32)
+
 
 class CheetahTarget(_Resampling):
     """HalfCheetah rewarded for a hidden target: velocity (`vel`, in [low, high]) or direction (`dir`, ±1)."""
@@ -104,6 +116,7 @@ class CheetahTarget(_Resampling):
         super().__init__(env, every, kind=kind, low=low, high=high)
         self.kind, self.low, self.high = kind, low, high
         self.target = 1.0
+        self.hidden_task_dim = 1
 
     def resample(self) -> None:
         if self.kind == "vel":
@@ -119,3 +132,6 @@ class CheetahTarget(_Resampling):
 
     def describe(self) -> dict:
         return {"target": self.target}
+
+    def hidden_task(self) -> np.ndarray:
+        return np.array([self.target], dtype=np.float32)

@@ -4,6 +4,7 @@ The tasks come from Meta-World's own ML1 distribution, drawn with `task_seed`, s
 same N tasks in every process. The goal is hidden from the observation (the paper's setting; Meta-World
 zeroes its slots), `info["success"]` is passed on, and episodes truncate at `max_episode_steps`
 (Meta-World's 500 by default) and are never stepped past it. `metaworld/TASK-v3` is the 50 MT1 tasks.
+`info["hidden_task"]` is the goal position; `reveal=True` writes it into the goal slots (the oracle).
 """
 
 from __future__ import annotations
@@ -50,7 +51,7 @@ class MetaWorldTasks(gym.Env):
     metadata = {"render_modes": []}
 
     def __init__(self, task: str, n_tasks: int | None = None, task_seed: int = 0, test_tasks: str = "train",
-                 max_episode_steps: int = 500) -> None:
+                 max_episode_steps: int = 500, reveal: bool = False) -> None:
         metaworld = _import_metaworld()
         self.tasks = draw_tasks(task, n_tasks, task_seed, held_out=test_tasks == "held_out")
         self._env = metaworld.ML1(f"{task}-v3", seed=task_seed).train_classes[f"{task}-v3"]()
@@ -60,6 +61,8 @@ class MetaWorldTasks(gym.Env):
             self._env.observation_space.low, self._env.observation_space.high, dtype=np.float64)
         self.action_space = gym.spaces.Box(-1.0, 1.0, shape=self._env.action_space.shape, dtype=np.float32)
         self.task_index = 0
+        self.reveal = reveal
+        self.hidden_task_dim = 3  # info["hidden_task"]: the goal position
         self._t = 0
 
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
@@ -69,7 +72,13 @@ class MetaWorldTasks(gym.Env):
         inner_seed = int(self.np_random.integers(2**31)) if seed is not None else None
         obs, info = self._env.reset(seed=inner_seed)
         self._t = 0
-        return obs.astype(np.float64), {**info, "task": self.task_index}
+        return self._observe(obs), {**info, "task": self.task_index, "hidden_task": self.goal}
+
+    def _observe(self, obs: np.ndarray) -> np.ndarray:
+        obs = obs.astype(np.float64)
+        if self.reveal:
+            obs[-3:] = self.goal  # Meta-World's goal slots (zero while the goal is hidden)
+        return obs
 
     def _set_task(self, task) -> None:
         """Meta-World's set_task, then hide the goal again (MT1 tasks arrive goal-observable)."""
@@ -84,12 +93,13 @@ class MetaWorldTasks(gym.Env):
         obs, rew, terminated, truncated, info = self._env.step(np.asarray(action, dtype=np.float32))
         self._t += 1
         truncated = bool(truncated) or self._t >= self.max_episode_steps
-        info = {**info, "task": self.task_index, "success": float(info.get("success", 0.0))}
-        return obs.astype(np.float64), float(rew), bool(terminated), truncated, info
+        info = {**info, "task": self.task_index, "success": float(info.get("success", 0.0)),
+                "hidden_task": self.goal}
+        return self._observe(obs), float(rew), bool(terminated), truncated, info
 
     @property
     def goal(self) -> np.ndarray:
-        return np.array(self._env._target_pos, dtype=np.float64)
+        return np.array(self._env._target_pos, dtype=np.float64)  # also info["hidden_task"]
 
     def close(self) -> None:
         self._env.close()

@@ -31,6 +31,7 @@ class PointGoalEnv(gym.Env):
         self.action_space = gym.spaces.Box(-1.0, 1.0, shape=(2,), dtype=np.float32)
         self._pos = np.zeros(2)
         self._goal = self.goals[0]
+        self.hidden_task_dim = 2  # info["hidden_task"]: the goal (x, y)
         self._t = 0
 
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
@@ -39,7 +40,10 @@ class PointGoalEnv(gym.Env):
         self._goal = self.goals[self._goal_index]
         self._pos = np.zeros(2)
         self._t = 0
-        return self._pos.astype(np.float32), {"goal": self._goal_index}
+        return self._pos.astype(np.float32), self._info()
+
+    def _info(self) -> dict[str, Any]:
+        return {"goal": self._goal_index, "hidden_task": self._goal.astype(np.float32)}
 
     def step(self, action):
         move = np.clip(np.asarray(action, dtype=np.float64), -1.0, 1.0) * self.step_size
@@ -48,4 +52,4 @@ class PointGoalEnv(gym.Env):
         dx, dy = self._pos[0] - self._goal[0], self._pos[1] - self._goal[1]
         reward = -math.sqrt(dx * dx + dy * dy)
         truncated = self._t >= self.episode_steps
-        return self._pos.astype(np.float32), reward, False, truncated, {"goal": self._goal_index}
+        return self._pos.astype(np.float32), reward, False, truncated, self._info()

@@ -1,0 +1,84 @@
+"""How much of the hidden task the context carries: a held-out ridge-regression probe, and its picture.
+
+At an evaluation the agent's contexts (from the 2nd step of each episode on) are paired with the hidden
+task in force at that step (`info["hidden_task"]`). A ridge regression from the context and its
+second-order terms (so a task encoded nonlinearly still counts) to the task is fitted on half of the
+episodes and scored on the other half (split by episode, so a context cannot be matched to its own
+episode's label). `probe_r2` is the held-out R², the mean over the task's dimensions: about 1 when the
+context determines the task, about 0 (or below) when it says nothing about it.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+RIDGE = 1e-2  # on standardised features, relative to the number of samples
+
+
+def quadratic_features(x: np.ndarray) -> np.ndarray:
+    """[x, x_i·x_j for i ≤ j], shape [n, d + d(d+1)/2]."""
+    i, j = np.triu_indices(x.shape[1])
+    return np.concatenate([x, x[:, i] * x[:, j]], axis=1)
+
+
+def probe_r2(contexts: np.ndarray, tasks: np.ndarray, episodes: np.ndarray) -> float | None:
+    """Held-out R² of the ridge probe; None when it cannot be measured (no context, no task, < 2 episodes).
+
+    contexts [n, d], tasks [n, k], episodes [n] (the episode each sample came from). Even-numbered
+    episodes (in order of appearance) fit the probe, odd-numbered ones score it.
+    """
+    contexts, tasks = np.asarray(contexts, np.float64), np.asarray(tasks, np.float64).reshape(len(contexts), -1)
+    if contexts.ndim != 2 or contexts.shape[1] == 0 or tasks.shape[1] == 0:
+        return None
+    order = {e: k for k, e in enumerate(dict.fromkeys(np.asarray(episodes).tolist()))}
+    if len(order) < 2:
+        return None
+    fit = np.array([order[e] % 2 == 0 for e in np.asarray(episodes).tolist()])
+    x = quadratic_features(contexts)
+    mean, std = x[fit].mean(0), x[fit].std(0) + 1e-8
+    x = np.concatenate([(x - mean) / std, np.ones((len(x), 1))], axis=1)
+    a, y = x[fit], tasks[fit]
+    penalty = RIDGE * len(a) * np.eye(a.shape[1])
+    penalty[-1, -1] = 0.0  # the intercept is not shrunk
+    weights = np.linalg.solve(a.T @ a + penalty, a.T @ y)
+    pred, truth = x[~fit] @ weights, tasks[~fit]
+    total = ((truth - truth.mean(0)) ** 2).sum(0)
+    informative = total > 1e-12 * len(truth)  # a task dimension that varies among the scored episodes
+    if not informative.any():
+        return None
+    r2 = 1.0 - ((truth - pred) ** 2).sum(0)[informative] / total[informative]
+    return float(r2.mean())
+
+
+def plot_contexts(contexts: np.ndarray, tasks: np.ndarray, title: str = ""):
+    """The contexts in two dimensions (PCA), coloured by hidden task: do contexts separate tasks?"""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    x = contexts - contexts.mean(0)
+    if x.shape[1] >= 2:
+        _, _, vt = np.linalg.svd(x, full_matrices=False)
+        xy = x @ vt[:2].T
+    else:
+        xy = np.concatenate([x, np.zeros_like(x)], axis=1)
+    tasks = tasks.reshape(len(tasks), -1)
+    unique, label = np.unique(np.round(tasks, 6), axis=0, return_inverse=True)
+    fig, ax = plt.subplots(figsize=(5.5, 4.5))
+    if len(unique) <= 20:  # a few discrete tasks: one colour each
+        cmap = plt.get_cmap("tab20" if len(unique) > 10 else "tab10")
+        for k, task in enumerate(unique):
+            mask = label.ravel() == k
+            ax.scatter(xy[mask, 0], xy[mask, 1], s=6, color=cmap(k), label=np.array2string(task, precision=2))
+        ax.legend(title="hidden task", fontsize=6, markerscale=2, loc="best")
+    else:  # a continuum: colour by the task's first principal direction
+        t = tasks - tasks.mean(0)
+        value = t @ np.linalg.svd(t, full_matrices=False)[2][0] if t.shape[1] > 1 else t[:, 0]
+        points = ax.scatter(xy[:, 0], xy[:, 1], s=6, c=value, cmap="viridis")
+        fig.colorbar(points, ax=ax, label="hidden task" + (" (1st principal direction)" if t.shape[1] > 1 else ""))
+    ax.set_xlabel("context PC 1")
+    ax.set_ylabel("context PC 2")
+    ax.set_title(title, fontsize=9)
+    fig.tight_layout()
+    return fig
