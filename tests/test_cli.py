@@ -71,7 +71,8 @@ def test_train_then_eval_through_the_console_script(tmp_path):
     result = subprocess.run([*cmd, "eval", str(out), "--episodes", "3"], capture_output=True, text=True,
                             check=True)
     row = json.loads(result.stdout)
-    assert set(row) == {"return_mean", "return_std", "success_mean"} and row["success_mean"] is None
+    assert set(row) == {"return_mean", "return_std", "success_mean", "probe_r2"} and row["success_mean"] is None
+    assert row["probe_r2"] is not None and row["probe_r2"] <= 1.0  # PointGoal reports its goal: a probe
     assert -100 < row["return_mean"] < 0
     # config.yaml is enough to rerun: the same config reproduces the same final evaluation
     again = subprocess.run([*cmd, "train", "--config", str(out / "config.yaml"), "--out", str(tmp_path / "b")],

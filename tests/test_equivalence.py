@@ -130,7 +130,8 @@ def test_fused_sac_update_equals_the_autograd_one(context_dim, hidden, autotune,
 def test_encoder_update_matches_a_straightforward_reference():
     env = make("lcsac/PointGoal-v0")
     torch.manual_seed(0)
-    agent = Agent(Config(encoder_hidden=16, context_batch_size=32, buffer_size=2000, lr=1e-3), env.observation_space,
+    agent = Agent(Config(encoder_hidden=16, context_batch_size=32, buffer_size=2000, encoder_lr=1e-3,
+                         encoder_objective="infonce"), env.observation_space,
                   env.action_space)
     rng = np.random.default_rng(0)
     for t in range(600):

@@ -127,7 +127,8 @@ def test_an_sb3_baseline_writes_the_cores_eval_csv(algo, tmp_path):
     assert main(["train", "--algo", algo, "--steps", "300", "--out", str(out), "--set", "eval_every=150",
                  "--set", "eval_episodes=2", "--set", "threads=1"]) == 0
     rows = list(csv.DictReader((out / "eval.csv").open()))
-    assert (out / "eval.csv").read_text().splitlines()[0] == "step,return_mean,return_std,success_mean,wall_s"
+    header = "step,return_mean,return_std,success_mean,probe_r2,wall_s"
+    assert (out / "eval.csv").read_text().splitlines()[0] == header
     # PPO finishes its 2048-step rollout before it is evaluated, so it may stop past the budget
     assert int(rows[0]["step"]) == 0 and int(rows[-1]["step"]) >= 300 and len(rows) >= 2
     assert all(-100 < float(r["return_mean"]) < 0 for r in rows)

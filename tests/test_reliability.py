@@ -56,7 +56,8 @@ def test_sigkill_after_a_checkpoint_then_resume_equals_a_straight_run(tmp_path):
     assert read_rows(straight / "eval.csv") == read_rows(killed / "eval.csv")
     assert read_rows(straight / "train.csv") == read_rows(killed / "train.csv")
     a, b = final_parameters(straight), final_parameters(killed)
-    for part in ("sac", "encoder", "infonce"):
+    assert {"sac", "encoder"} <= set(a)
+    for part in (k for k in a if "optimizer" not in k):
         for name, value in a[part].items():
             assert torch.equal(value, b[part][name]), (part, name)
 

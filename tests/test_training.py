@@ -20,7 +20,8 @@ def test_same_seed_gives_the_same_run_and_another_seed_does_not(tiny, tmp_path):
     assert a != c
     pa = torch.load(tmp_path / "a" / "checkpoint" / "agent.pt", weights_only=True)
     pb = torch.load(tmp_path / "b" / "checkpoint" / "agent.pt", weights_only=True)
-    for key in ("sac", "encoder", "infonce"):
+    assert {"sac", "encoder"} <= set(pa["agent"])
+    for key in (k for k in pa["agent"] if "optimizer" not in k):
         for name, value in pa["agent"][key].items():
             assert torch.equal(value, pb["agent"][key][name]), (key, name)
 
@@ -36,13 +37,14 @@ def test_a_short_run_improves_on_the_untrained_policy(tiny):
 
 
 def test_run_directory_contents(tiny, tmp_path):
-    LCSAC(tiny(steps=400, context_type="probabilistic", beta_kl=0.1)).learn(out=tmp_path / "run")
+    LCSAC(tiny(steps=400, context_type="probabilistic", beta_kl=0.1, encoder_objective="infonce")).learn(
+        out=tmp_path / "run")
     run = tmp_path / "run"
     assert (run / "config.yaml").exists() and (run / "checkpoint" / "agent.pt").exists()
     assert any((run / "tb").iterdir())
     with open(run / "eval.csv") as f:
         header = f.readline().strip()
-    assert header == "step,return_mean,return_std,success_mean,wall_s"
+    assert header == "step,return_mean,return_std,success_mean,probe_r2,wall_s"
     with open(run / "train.csv") as f:
         rows = list(csv.DictReader(f))
     for column in ("loss_q", "loss_pi", "alpha", "loss_infonce", "infonce_acc", "loss_kl"):

@@ -42,7 +42,8 @@ PAPER = {
     "window": 20, "positive": "sar", "encoder_objective": "infonce", "anchors": "last", "horizon": 1,
     "beta_critic": 0.0, "beta_kl": 0.0, "freeze_encoder": False, "recompute_context": False,
     "refresh_contexts": False, "encoder_lr": 3e-4, "encoder_hidden": 128, "context_batch_size": 128,
-    "context_update_every": 5000, "context_updates_per_step": 1.0, "eval_every": 10_000, "eval_episodes": 10,
+    "context_warmup_updates": 0, "context_update_every": 5000, "context_updates_per_step": 1.0,
+    "eval_every": 10_000, "eval_episodes": 10,
 }
 PRESETS: dict[str, dict[str, Any]] = {"lcsac": {}, "paper": PAPER}
 
@@ -118,6 +119,8 @@ class Config:
                                   "acting and the SAC contexts stay float32",
                                   choices=("float32", "bfloat16"))
     context_batch_size: int = _opt(128, "N: windows per encoder update (InfoNCE batch)", low=2)
+    context_warmup_updates: int = _opt(0, "encoder updates run once at update_start, before the first SAC "
+                                       "update, so SAC starts from a context that already carries the task", low=0)
     context_update_every: int = _opt(5000, "N_c: run encoder updates every this many env steps", low=1)
     context_updates_per_step: float = _opt(1.0, "encoder updates per env step in each burst",
                                            low=0, low_open=True)

@@ -4,15 +4,18 @@ At an evaluation the agent's contexts (from the 2nd step of each episode on) are
 task in force at that step (`info["hidden_task"]`). A ridge regression from the context and its
 second-order terms (so a task encoded nonlinearly still counts) to the task is fitted on half of the
 episodes and scored on the other half (split by episode, so a context cannot be matched to its own
-episode's label). `probe_r2` is the held-out R², the mean over the task's dimensions: about 1 when the
-context determines the task, about 0 (or below) when it says nothing about it.
+episode's label). `probe_r2` is the held-out R², the mean over the task's dimensions (each floored at -1):
+about 1 when the context determines the task, about 0 (or below) when it says nothing about it.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-RIDGE = 1e-2  # on standardised features, relative to the number of samples
+RIDGE = 1e-4  # on standardised features, relative to the number of samples
+# Each dimension's R² is floored here: with few episodes a probe that extrapolates to a task the fitting half
+# never saw can score -50, and one such evaluation would swamp a mean over seeds; -1 already means "useless".
+R2_FLOOR = -1.0
 
 
 def quadratic_features(x: np.ndarray) -> np.ndarray:
@@ -47,7 +50,7 @@ def probe_r2(contexts: np.ndarray, tasks: np.ndarray, episodes: np.ndarray) -> f
     if not informative.any():
         return None
     r2 = 1.0 - ((truth - pred) ** 2).sum(0)[informative] / total[informative]
-    return float(r2.mean())
+    return float(np.maximum(r2, R2_FLOOR).mean())
 
 
 def plot_contexts(contexts: np.ndarray, tasks: np.ndarray, title: str = ""):

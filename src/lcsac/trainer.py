@@ -176,16 +176,22 @@ class LCSAC:
         cfg, agent = self.config, self.agent
         if self.step < cfg.update_start:
             return
+        train_encoder = self.history is not None and not cfg.freeze_encoder
+        if train_encoder and self.step == max(cfg.update_start, 1) and cfg.context_warmup_updates:
+            self._train_encoder(cfg.context_warmup_updates)  # a context worth using before SAC starts
         if self.step % cfg.rl_update_every == 0:
             burst = agent.update_rl(cfg.burst(cfg.rl_update_every, cfg.rl_updates_per_step))
             self._collect(burst)
-        train_encoder = self.history is not None and not cfg.freeze_encoder
         if train_encoder and self.step % cfg.context_update_every == 0:
-            n = cfg.burst(cfg.context_update_every, cfg.context_updates_per_step)
-            self._collect([agent.update_encoder() for _ in range(n)])
-            if cfg.refresh_contexts:
-                agent.refresh_contexts()
-            self.context = self.history.refresh()  # act with the updated encoder from now on
+            self._train_encoder(cfg.burst(cfg.context_update_every, cfg.context_updates_per_step))
+
+    def _train_encoder(self, updates: int) -> None:
+        """A burst of encoder updates; then D_rl's contexts (with `refresh_contexts`) and the context in
+        hand are recomputed, so that SAC learns from and acts with the encoder as it now is."""
+        self._collect([self.agent.update_encoder() for _ in range(updates)])
+        if self.config.refresh_contexts:
+            self.agent.refresh_contexts()
+        self.context = self.history.refresh()
 
     def _collect(self, burst: list[dict[str, torch.Tensor]]) -> None:
         """Keep a burst's statistics for train.csv; one host sync per burst checks they are finite."""

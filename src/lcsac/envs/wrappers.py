@@ -21,9 +21,10 @@ class RevealTask(gym.Wrapper):
         except AttributeError:
             raise ValueError(f"{env}: reports no info['hidden_task'], so there is nothing to reveal") from None
         low, high = env.observation_space.low.ravel(), env.observation_space.high.ravel()
-        self.observation_space = gym.spaces.Box(np.concatenate([low, np.full(k, -np.inf)]),
-                                                np.concatenate([high, np.full(k, np.inf)]),
-                                                dtype=env.observation_space.dtype)
+        dtype = env.observation_space.dtype
+        self.observation_space = gym.spaces.Box(np.concatenate([low, np.full(k, -np.inf)]).astype(dtype),
+                                                np.concatenate([high, np.full(k, np.inf)]).astype(dtype),
+                                                dtype=dtype)
 
     def _observe(self, obs: np.ndarray, info: dict) -> np.ndarray:
         dtype = self.observation_space.dtype

@@ -1,0 +1,65 @@
+"""What the context costs: env steps/s of LC-SAC (defaults, and `--preset paper`) against lcsac SAC.
+
+    python benchmarks/context_cost.py [--env lcsac/PointGoal-v0] [--steps 10000] [--threads 1] [--repeats 2]
+
+Each configuration trains in a fresh child process through the whole loop of Algorithm 1 (acting, both
+buffers, SAC bursts, encoder bursts, context refreshes), with evaluation off, from `--start` random steps to
+`--start + --steps`; only the steps after learning starts are timed. Runs alternate and the best of
+`--repeats` is reported, as a ratio to SAC per env step (the machine's speed drifts: compare one invocation).
+"""
+
+from __future__ import annotations
+
+import argparse
+import concurrent.futures
+import multiprocessing
+import time
+
+RUNS = {
+    "sac": {"algo": "sac"},
+    "lcsac": {"algo": "lcsac"},
+    "lcsac-paper": {"algo": "lcsac", "preset": "paper"},
+}
+
+
+def timed_run(env: str, fields: dict, start: int, steps: int, threads: int) -> float:
+    """Seconds for `steps` env steps after `start` random ones (learning on)."""
+    from lcsac import LCSAC, Config
+
+    cfg = Config.from_dict({**fields, "env": env, "steps": start, "seed": 0, "threads": threads,
+                            "update_start": start, "eval_every": 10**9, "eval_episodes": 1})
+    model = LCSAC(cfg)
+    model.learn(progress=False)
+    model.config = cfg.replace(steps=start + steps)
+    began = time.perf_counter()
+    model.learn(progress=False)
+    return time.perf_counter() - began
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--env", default="lcsac/PointGoal-v0")
+    parser.add_argument("--steps", type=int, default=10_000, help="timed env steps after learning starts")
+    parser.add_argument("--start", type=int, default=2000, help="random steps before learning starts")
+    parser.add_argument("--threads", type=int, default=1)
+    parser.add_argument("--repeats", type=int, default=2)
+    parser.add_argument("--only", nargs="*", default=None, choices=list(RUNS))
+    args = parser.parse_args()
+    names = args.only or list(RUNS)
+    best: dict[str, float] = {}
+    ctx = multiprocessing.get_context("spawn")
+    for _ in range(args.repeats):
+        for name in names:  # alternating, one at a time, each in a fresh process
+            with concurrent.futures.ProcessPoolExecutor(1, mp_context=ctx) as pool:
+                seconds = pool.submit(timed_run, args.env, RUNS[name], args.start, args.steps, args.threads).result()
+            best[name] = min(best.get(name, float("inf")), seconds)
+    print(f"{args.env}, {args.steps} timed steps after {args.start} random ones, {args.threads} thread(s), "
+          f"best of {args.repeats}")
+    print(f"{'run':12} {'env steps/s':>12} {'ms/step':>8} {'vs sac':>7}")
+    for name in names:
+        ratio = f"{best[name] / best['sac']:.2f}x" if "sac" in best else "-"
+        print(f"{name:12} {args.steps / best[name]:>12.1f} {1e3 * best[name] / args.steps:>8.2f} {ratio:>7}")
+
+
+if __name__ == "__main__":
+    main()
