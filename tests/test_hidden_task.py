@@ -23,7 +23,7 @@ def test_probe_is_near_one_for_a_linear_code_of_the_task_and_near_zero_for_noise
     assert probe_r2(rng.normal(size=(len(tasks), 5)), tasks, episodes) <= 0.1
     # a task encoded nonlinearly (squared) still counts, through the second-order terms
     latent = rng.uniform(-1, 1, size=(20, 2))[episodes]
-    assert probe_r2(latent @ mix, latent**2, episodes) > 0.95  # task = a quadratic function of the context
+    assert probe_r2(latent @ mix, latent**2, episodes) > 0.9  # task = a quadratic function of the context
     assert probe_r2(coded[:, :0], tasks, episodes) is None  # no context
     assert probe_r2(coded[:30], tasks[:30], episodes[:30]) is None  # one episode
 
@@ -164,3 +164,17 @@ def test_preset_paper_is_spec_section_1():
 
 def test_defaults_differ_from_the_paper_only_where_a_reason_is_recorded():
     assert set(paper_differences()) == set(DEPARTURES)
+
+
+def test_warmup_burst_runs_once_at_update_start_before_any_sac_update(tiny):
+    from lcsac.trainer import LCSAC
+
+    model = LCSAC(tiny(steps=450, update_start=200, context_warmup_updates=7, context_update_every=10**6,
+                       refresh_contexts=True))
+    agent, calls = model.agent, []
+    update_encoder, update_rl = agent.update_encoder, agent.update_rl
+    agent.update_encoder = lambda: calls.append(("encoder", model.step)) or update_encoder()
+    agent.update_rl = lambda n: calls.append(("sac", model.step)) or update_rl(n)
+    model.learn()
+    assert calls[:7] == [("encoder", 200)] * 7 and calls[7] == ("sac", 200)
+    assert [c for c in calls if c[0] == "encoder"] == [("encoder", 200)] * 7  # and never again

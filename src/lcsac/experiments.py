@@ -14,6 +14,8 @@ scale is recorded in `OUT/experiment.yaml`. The runner skips complete runs and r
     variants:
       LC-SAC: {algo: lcsac}
       SAC: {algo: sac}
+      oracle: {algo: sac, env_options: reveal=true}   # env options added to each env id
+      paper: {algo: lcsac, preset: paper}              # a preset first, then the grid's steps and evaluation
 """
 
 from __future__ import annotations
@@ -73,13 +75,18 @@ def expand(spec: dict, scale: float = 1.0) -> list[Run]:
     seeds = list(range(seeds)) if isinstance(seeds, int) else list(seeds)
     steps = max(1, round(spec["steps"] * scale))
     eval_every = max(1, round(spec.get("eval_every", 10_000) * scale))
-    base = Config.from_dict({**spec.get("base", {}), "steps": steps, "eval_every": eval_every})
+    shared = {**spec.get("base", {}), "steps": steps, "eval_every": eval_every}
     runs = []
     for env in spec["envs"]:
         for variant, fields in spec["variants"].items():
+            fields = dict(fields or {})
+            preset = fields.pop("preset", None)  # applied first, so the grid's steps and evaluation still hold
+            options = fields.pop("env_options", None)  # e.g. reveal=true: the same task, in env's panel
+            env_id = f"{env}{'&' if '?' in env else '?'}{options}" if options else env
             for seed in seeds:
                 try:
-                    config = Config.from_dict({**(fields or {}), "env": env, "seed": seed}, base=base)
+                    base = Config.from_dict(shared, base=Config.from_dict({"preset": preset}) if preset else None)
+                    config = Config.from_dict({"env": env_id, **fields, "seed": seed}, base=base)
                 except ConfigError as e:
                     raise ConfigError(f"variant {variant}: {e}") from None
                 runs.append(Run(env, variant, seed, config))

@@ -8,7 +8,7 @@ x = env steps, on the steps every seed has reached.
 from __future__ import annotations
 
 import csv
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -22,6 +22,8 @@ class Curve:
     mean: np.ndarray
     std: np.ndarray
     seeds: int
+    final_probe: list[float] = field(default_factory=list)  # each seed's last probe_r2 (where reported)
+    wall_s: list[float] = field(default_factory=list)  # each seed's wall time at its last evaluation
 
 
 def read_eval(path: Path, column: str) -> tuple[np.ndarray, np.ndarray]:
@@ -30,45 +32,69 @@ def read_eval(path: Path, column: str) -> tuple[np.ndarray, np.ndarray]:
     return np.array([int(r["step"]) for r in rows]), np.array([float(r[column]) for r in rows])
 
 
+def _last(path: Path, column: str) -> float | None:
+    steps, values = read_eval(path, column)
+    return float(values[-1]) if len(values) else None
+
+
 def collect(results: Path, metric: str = "return") -> dict[str, dict[str, Curve]]:
     """{env: {variant: Curve}} over every `<env>/<variant>/seed*/eval.csv` under `results`."""
     column = METRICS[metric]
     grouped: dict[tuple[str, str], list[tuple[np.ndarray, np.ndarray]]] = {}
+    extras: dict[tuple[str, str], tuple[list[float], list[float]]] = {}
     for path in sorted(results.glob("*/*/seed*/eval.csv")):
         env, variant = path.parts[-4], path.parts[-3]
         steps, values = read_eval(path, column)
         if len(steps):
             grouped.setdefault((env, variant), []).append((steps, values))
+            probe, wall = extras.setdefault((env, variant), ([], []))
+            for target, name in ((probe, "probe_r2"), (wall, "wall_s")):
+                value = _last(path, name)
+                if value is not None:
+                    target.append(value)
     curves: dict[str, dict[str, Curve]] = {}
     for (env, variant), seeds in grouped.items():
         common = sorted(set.intersection(*(set(s.tolist()) for s, _ in seeds)))
         table = np.array([[dict(zip(s.tolist(), v.tolist(), strict=True))[step] for step in common]
                           for s, v in seeds])
-        curves.setdefault(env, {})[variant] = Curve(np.array(common), table.mean(0), table.std(0), len(seeds))
+        curves.setdefault(env, {})[variant] = Curve(np.array(common), table.mean(0), table.std(0), len(seeds),
+                                                    *extras[(env, variant)])
     return curves
 
 
 def summary_rows(curves: dict[str, dict[str, Curve]], threshold: float | None = None) -> list[dict]:
-    """Per env and variant: final mean ± std, area under the curve (as the mean over the x range),
-    and the first step where the mean reaches `threshold`."""
+    """Per env and variant: final mean ± std, area under the curve (as the mean over the x range), the
+    first step where the mean reaches `threshold`, the largest fall of the mean between two consecutive
+    evaluations after the first fifth of the steps (a collapse), the final probe_r2 (mean ± std over seeds)
+    and the mean wall time of a run."""
     rows = []
     for env, variants in curves.items():
         for variant, c in variants.items():
             span = c.steps[-1] - c.steps[0]
             auc = float(np.trapezoid(c.mean, c.steps) / span) if span > 0 else float(c.mean[0])
             reached = np.flatnonzero(c.mean >= threshold) if threshold is not None else []
+            late = c.steps[1:] > c.steps[0] + span / 5
+            falls = (c.mean[:-1] - c.mean[1:])[late]
             rows.append({"env": env, "variant": variant, "seeds": c.seeds, "final_step": int(c.steps[-1]),
                          "final_mean": float(c.mean[-1]), "final_std": float(c.std[-1]), "auc": auc,
-                         "steps_to_threshold": int(c.steps[reached[0]]) if len(reached) else None})
+                         "steps_to_threshold": int(c.steps[reached[0]]) if len(reached) else None,
+                         "worst_drop": float(max(falls.max(), 0.0)) if len(falls) else None,
+                         "probe_r2": float(np.mean(c.final_probe)) if c.final_probe else None,
+                         "probe_r2_std": float(np.std(c.final_probe)) if c.final_probe else None,
+                         "wall_s": float(np.mean(c.wall_s)) if c.wall_s else None})
     return rows
 
 
 def format_table(rows: list[dict]) -> str:
-    lines = ["| env | variant | seeds | final mean ± std | AUC | steps to threshold |", "|---|---|---|---|---|---|"]
+    lines = ["| env | variant | seeds | final mean ± std | AUC | steps to threshold | worst drop | final probe_r2 "
+             "| wall s/run |", "|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
         reached = "-" if r["steps_to_threshold"] is None else f"{r['steps_to_threshold']:,}"
+        drop = "-" if r.get("worst_drop") is None else f"{r['worst_drop']:.2f}"
+        probe = "-" if r.get("probe_r2") is None else f"{r['probe_r2']:.2f} ± {r['probe_r2_std']:.2f}"
+        wall = "-" if r.get("wall_s") is None else f"{r['wall_s']:.0f}"
         lines.append(f"| {r['env']} | {r['variant']} | {r['seeds']} | {r['final_mean']:.3f} ± {r['final_std']:.3f} "
-                     f"| {r['auc']:.3f} | {reached} |")
+                     f"| {r['auc']:.3f} | {reached} | {drop} | {probe} | {wall} |")
     return "\n".join(lines)
 
 

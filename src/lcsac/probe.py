@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import numpy as np
 
-RIDGE = 1e-4  # on standardised features, relative to the number of samples
+RIDGE = 1e-2  # on standardised features, relative to the number of samples
 # Each dimension's R² is floored here: with few episodes a probe that extrapolates to a task the fitting half
 # never saw can score -50, and one such evaluation would swamp a mean over seeds; -1 already means "useless".
 R2_FLOOR = -1.0
