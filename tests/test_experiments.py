@@ -158,7 +158,8 @@ def test_the_ray_backend_writes_the_same_run_directories(tmp_path, capsys):
 def test_a_variant_preset_comes_first_and_env_options_add_to_each_env():
     spec = {"steps": 1000, "eval_every": 100, "seeds": 1, "base": {"eval_episodes": 7},
             "envs": ["lcsac/PointGoal-v0", "lcsac/PointGoal-v0?n_goals=4"],
-            "variants": {"paper": {"preset": "paper", "window": 9}, "oracle": {"algo": "sac", "env_options": "reveal=true"}}}
+            "variants": {"paper": {"preset": "paper", "window": 9},
+                         "oracle": {"algo": "sac", "env_options": "reveal=true"}}}
     runs = {(r.env, r.variant): r.config for r in experiments.expand(spec)}
     paper = runs[("lcsac/PointGoal-v0", "paper")]
     assert paper.preset == "paper" and paper.context_squash == "none" and paper.window == 9

@@ -6,7 +6,6 @@ import pytest
 import torch
 
 from lcsac import envs
-from lcsac.agent import Agent
 from lcsac.config import DEPARTURES, PAPER, Config, paper_differences
 from lcsac.decoder import RewardDecoder
 from lcsac.envs.wrappers import TransitionHistory
@@ -154,7 +153,8 @@ def test_preset_paper_is_spec_section_1():
                 context_update_every=5000, context_updates_per_step=1.0, context_type="deterministic",
                 context_mode="window", context_squash="none", positive="sar", anchors="last", horizon=1,
                 encoder_objective="infonce", beta_critic=0.0, beta_kl=0.0, freeze_encoder=False,
-                recompute_context=False, refresh_contexts=False, history_length=0, eval_every=10_000, context_warmup_updates=0,
+                recompute_context=False, refresh_contexts=False, history_length=0, eval_every=10_000,
+                context_warmup_updates=0,
                 eval_episodes=10)
     assert {k: getattr(c, k) for k in spec} == spec
     assert Config.from_dict({"preset": "paper", "window": 7}).window == 7  # explicit fields still win
