@@ -1,8 +1,10 @@
 # Paper Fig. 10: weight of the critic loss in the encoder objective, beta_1 in {0, 0.5, 1}.
+# The paper's LC-SAC (preset: paper, SPEC §1); drop the preset to run the lcsac defaults.
 name: fig10_beta_critic
 steps: 1000000
 eval_every: 10000
 seeds: 5
+base: {preset: paper}
 envs: [metaworld/push-v3-10]
 variants:
   beta_critic-0: {beta_critic: 0.0}

@@ -1,8 +1,10 @@
 # Paper Fig. 7: deterministic vs probabilistic context x positive (s, a, r) vs s alone, on push-1.
+# The paper's LC-SAC (preset: paper, SPEC §1); drop the preset to run the lcsac defaults.
 name: fig7_context_type
 steps: 1000000
 eval_every: 10000
 seeds: 5
+base: {preset: paper}
 envs: [metaworld/push-v3-1]
 variants:
   deterministic-sar: {context_type: deterministic, positive: sar}

@@ -1,8 +1,10 @@
 # Paper Fig. 9: encoder update interval N_c = 5000 / 500 / 50 on push.
+# The paper's LC-SAC (preset: paper, SPEC §1); drop the preset to run the lcsac defaults.
 name: fig9_context_update_every
 steps: 1000000
 eval_every: 10000
 seeds: 5
+base: {preset: paper}
 envs: [metaworld/push-v3-10]
 variants:
   N_c-5000: {context_update_every: 5000}
