@@ -4,7 +4,8 @@ At an evaluation the agent's contexts (from the 2nd step of each episode on) are
 task in force at that step (`info["hidden_task"]`). A ridge regression from the context and its
 second-order terms (so a task encoded nonlinearly still counts) to the task is fitted on half of the
 episodes and scored on the other half (split by episode, so a context cannot be matched to its own
-episode's label). `probe_r2` is the held-out R², the mean over the task's dimensions (each floored at -1):
+episode's label). `probe_r2` is the held-out R² (1 − held-out squared error / the task's variance over
+all episodes), the mean over the task's dimensions (each floored at -1):
 about 1 when the context determines the task, about 0 (or below) when it says nothing about it.
 """
 
@@ -45,11 +46,13 @@ def probe_r2(contexts: np.ndarray, tasks: np.ndarray, episodes: np.ndarray) -> f
     penalty[-1, -1] = 0.0  # the intercept is not shrunk
     weights = np.linalg.solve(a.T @ a + penalty, a.T @ y)
     pred, truth = x[~fit] @ weights, tasks[~fit]
-    total = ((truth - truth.mean(0)) ** 2).sum(0)
-    informative = total > 1e-12 * len(truth)  # a task dimension that varies among the scored episodes
+    # The held-out error against the task's variance over all episodes: with a few discrete tasks the scored
+    # half alone may vary little in some dimension, and its own variance would turn a small error into -50.
+    variance = tasks.var(0)
+    informative = variance > 1e-12  # a task dimension that varies at all
     if not informative.any():
         return None
-    r2 = 1.0 - ((truth - pred) ** 2).sum(0)[informative] / total[informative]
+    r2 = 1.0 - ((truth - pred) ** 2).mean(0)[informative] / variance[informative]
     return float(np.maximum(r2, R2_FLOOR).mean())
 
 
