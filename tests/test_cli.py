@@ -78,3 +78,14 @@ def test_train_then_eval_through_the_console_script(tmp_path):
     again = subprocess.run([*cmd, "train", "--config", str(out / "config.yaml"), "--out", str(tmp_path / "b")],
                            capture_output=True, text=True, check=True)
     assert json.loads(again.stdout.strip().splitlines()[-1])["return_mean"] == final["return_mean"]
+
+
+def test_preset_paper_comes_before_the_config_file_and_set(tmp_path):
+    from lcsac.cli import build_parser, config_from_args
+
+    (tmp_path / "c.yaml").write_text("window: 7\n")
+    args = build_parser().parse_args(["train", "--preset", "paper", "--config", str(tmp_path / "c.yaml"),
+                                      "--set", "horizon=3"])
+    config = config_from_args(args)
+    assert (config.preset, config.context_squash, config.window, config.horizon) == ("paper", "none", 7, 3)
+    assert main(["train", "--preset", "fancy"]) == 2

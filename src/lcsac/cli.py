@@ -86,8 +86,9 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def config_from_args(args: argparse.Namespace) -> Config:
-    config = Config.from_yaml(args.config) if args.config else Config()
-    direct = {k: getattr(args, k) for k in ("preset", "algo", "env", "steps", "seed", "device")
+    preset = Config.from_dict({"preset": args.preset}) if args.preset else Config()
+    config = Config.from_yaml(args.config, base=preset) if args.config else preset
+    direct = {k: getattr(args, k) for k in ("algo", "env", "steps", "seed", "device")
               if getattr(args, k) is not None}
     values = {k: Config.parse_assignment(f"{k}={v}")[1] if k in ("steps", "seed") else v
               for k, v in direct.items()}
