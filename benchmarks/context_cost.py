@@ -22,18 +22,21 @@ RUNS = {
 }
 
 
-def timed_run(env: str, fields: dict, start: int, steps: int, threads: int) -> float:
-    """Seconds for `steps` env steps after `start` random ones (learning on)."""
+def timed_run(env: str, fields: dict, start: int, steps: int, threads: int) -> tuple[float, float]:
+    """Seconds for `steps` env steps after `start` random ones (learning on), and the seconds of the
+    untimed start (random steps, then the first updates: the encoder warm-up burst and a SAC burst)."""
     from lcsac import LCSAC, Config
 
     cfg = Config.from_dict({**fields, "env": env, "steps": start, "seed": 0, "threads": threads,
                             "update_start": start, "eval_every": 10**9, "eval_episodes": 1})
     model = LCSAC(cfg)
+    began = time.perf_counter()
     model.learn(progress=False)
+    warmup = time.perf_counter() - began
     model.config = cfg.replace(steps=start + steps)
     began = time.perf_counter()
     model.learn(progress=False)
-    return time.perf_counter() - began
+    return time.perf_counter() - began, warmup
 
 
 def main() -> None:
@@ -47,18 +50,23 @@ def main() -> None:
     args = parser.parse_args()
     names = args.only or list(RUNS)
     best: dict[str, float] = {}
+    warmup: dict[str, float] = {}
     ctx = multiprocessing.get_context("spawn")
     for _ in range(args.repeats):
         for name in names:  # alternating, one at a time, each in a fresh process
             with concurrent.futures.ProcessPoolExecutor(1, mp_context=ctx) as pool:
-                seconds = pool.submit(timed_run, args.env, RUNS[name], args.start, args.steps, args.threads).result()
+                seconds, start_s = pool.submit(timed_run, args.env, RUNS[name], args.start, args.steps,
+                                               args.threads).result()
             best[name] = min(best.get(name, float("inf")), seconds)
+            warmup[name] = min(warmup.get(name, float("inf")), start_s)
     print(f"{args.env}, {args.steps} timed steps after {args.start} random ones, {args.threads} thread(s), "
           f"best of {args.repeats}")
-    print(f"{'run':12} {'env steps/s':>12} {'ms/step':>8} {'vs sac':>7}")
+    print(f"{'run':12} {'env steps/s':>12} {'ms/step':>8} {'vs sac':>7} {'start s':>8}")
     for name in names:
         ratio = f"{best[name] / best['sac']:.2f}x" if "sac" in best else "-"
-        print(f"{name:12} {args.steps / best[name]:>12.1f} {1e3 * best[name] / args.steps:>8.2f} {ratio:>7}")
+        print(f"{name:12} {args.steps / best[name]:>12.1f} {1e3 * best[name] / args.steps:>8.2f} {ratio:>7} "
+              f"{warmup[name]:>8.1f}")
+    print("start s: the untimed random steps, then the first updates (LC-SAC's warm-up burst among them)")
 
 
 if __name__ == "__main__":

@@ -9,7 +9,8 @@ from lcsac.config import Config
 
 TINY_SET = ["--set", "hidden_sizes=[16, 16]", "--set", "encoder_hidden=8", "--set", "update_start=100",
             "--set", "context_update_every=100", "--set", "eval_episodes=2", "--set", "batch_size=16",
-            "--set", "context_batch_size=8", "--set", "buffer_size=1000"]
+            "--set", "context_batch_size=8", "--set", "buffer_size=1000",
+            "--set", "context_warmup_updates=10"]
 
 
 @pytest.mark.parametrize("args, names", [

@@ -121,7 +121,7 @@ def test_reward_decoder_loss_by_hand():
 def test_reward_objective_trains_the_encoder_and_its_gradient_reaches_it():
     from tests.test_encoder_learning import predictable_agent
 
-    agent = predictable_agent(encoder_objective="reward", horizon=5)
+    agent = predictable_agent(encoder_objective="reward", decode_horizon=5)
     before = {k: v.clone() for k, v in agent.encoder.state_dict().items()}
     losses = [agent.update_encoder()["loss_reward"].item() for _ in range(60)]
     for name, value in agent.encoder.state_dict().items():
@@ -178,3 +178,15 @@ def test_warmup_burst_runs_once_at_update_start_before_any_sac_update(tiny):
     model.learn()
     assert calls[:7] == [("encoder", 200)] * 7 and calls[7] == ("sac", 200)
     assert [c for c in calls if c[0] == "encoder"] == [("encoder", 200)] * 7  # and never again
+
+
+def test_a_short_run_with_the_defaults_carries_the_goal_far_better_than_a_frozen_encoder():
+    """Measured at 10,000 steps (seed 0, 1 thread): probe_r2 0.83 against 0.34, return -23.6 against -38.6.
+    (At 5000 steps the two probes can still be level: a random LSTM's features say something about the goal.)"""
+    from lcsac.trainer import LCSAC
+    from tests.conftest import THREADS
+
+    cfg = Config(steps=10_000, eval_every=10_000, eval_episodes=60, hidden_sizes=[64, 64], threads=THREADS)
+    trained, frozen = (LCSAC(c).learn()[-1] for c in (cfg, cfg.replace(freeze_encoder=True)))
+    assert trained["probe_r2"] > frozen["probe_r2"] + 0.25, (trained, frozen)
+    assert trained["return_mean"] > frozen["return_mean"] + 5.0, (trained, frozen)

@@ -145,7 +145,7 @@ class Agent:
         assert encoder is not None and self.context_buffer is not None
         if windows is None:
             windows = self.context_buffer.sample_windows(cfg.context_batch_size, self.rng, cfg.window,
-                                                         cfg.horizon, cfg.context_mode)
+                                                         self._ahead, cfg.context_mode)
         seq, valid = self._tensor(windows.seq), self._tensor(windows.valid)
         anchor = self._tensor(windows.anchor)
         n, length = seq.shape[0], cfg.window
@@ -174,7 +174,7 @@ class Agent:
             loss_infonce, accuracy = self.infonce(context, positives, valid[rows[:, None, None], ahead])
             loss = loss_infonce
             stats = {"loss_infonce": loss_infonce.detach(), "infonce_acc": accuracy.detach()}
-        else:  # rewards at every step of the segment (the window and `horizon` steps on) from c_t
+        else:  # rewards at every step of the segment (the window and `decode_horizon` steps on) from c_t
             loss_reward, error = self.decoder(context[:, -1], seq, valid)
             loss = loss_reward
             stats = {"loss_reward": loss_reward.detach(), "reward_mae": error.detach()}
@@ -199,6 +199,12 @@ class Agent:
         # Gradients for ω and W only (the critics are not trained here), straight into the Adam kernel.
         adam_step(self.encoder_optimizer, torch.autograd.grad(loss, self.encoder_parameters))
         return stats
+
+    @property
+    def _ahead(self) -> int:
+        """Steps after each window that an encoder update needs (its positives or decoded rewards)."""
+        cfg = self.config
+        return cfg.horizon if cfg.encoder_objective == "infonce" else max(cfg.decode_horizon, 1)
 
     def _recurrent(self, seq: Tensor) -> Tensor:
         """The encoder's LSTM outputs for the update, in float32 (heads, InfoNCE and the critic term run in

@@ -96,33 +96,34 @@ class Config:
     window: int = _opt(20, "l: transitions per context window", low=1)
     positive: str = _opt("sar", "what the context predicts: next (s, a, r) or next s alone",
                          choices=("sar", "s"))
-    encoder_objective: str = _opt("infonce", "infonce: predict the next transition against in-batch "
+    encoder_objective: str = _opt("reward", "infonce: predict the next transition against in-batch "
                                   "negatives (paper eq. 4); reward: decode the reward at every step of the "
-                                  "window and `horizon` steps after it from (c, s, a) (task-discriminative)",
+                                  "window and `decode_horizon` steps after it from (c, s, a) (task-discriminative)",
                                   choices=("infonce", "reward"))
     anchors: str = _opt("last", "InfoNCE anchors: last step of each window, or every step",
                         choices=("last", "all"))
-    horizon: int = _opt(1, "k: predict the next k transitions (infonce: one W_k each; reward: rewards up to k "
-                        "steps after the window)", low=1)
+    horizon: int = _opt(1, "k: InfoNCE predicts the next k transitions (one W_k each)", low=1)
+    decode_horizon: int = _opt(30, "reward objective: decode the rewards of the window and of this many steps "
+                               "after it", low=0)
     beta_critic: float = _opt(0.0, "beta_1: weight of the critic loss in the encoder objective", low=0)
     beta_kl: float = _opt(0.0, "beta_2: weight of KL(q(c|e) || N(0, I)) (probabilistic context)", low=0)
     freeze_encoder: bool = _opt(False, "never train the encoder (reproduces the authors' released code)")
     recompute_context: bool = _opt(False, "recompute c and c' of each SAC batch with the current encoder "
                                    "(window mode; the paper found it unstable, so off by default)")
-    refresh_contexts: bool = _opt(False, "after every encoder burst recompute every c, c' stored in D_rl with "
+    refresh_contexts: bool = _opt(True, "after every encoder burst recompute every c, c' stored in D_rl with "
                                   "the new encoder (window mode): SAC sees one encoder's contexts at a time")
-    encoder_lr: float = _opt(3e-4, "Adam learning rate of the encoder (and W or the reward decoder)",
+    encoder_lr: float = _opt(3e-3, "Adam learning rate of the encoder (and W or the reward decoder)",
                              low=0, low_open=True)
-    encoder_hidden: int = _opt(128, "width of the encoder's Linear-LSTM-Linear layers", low=1)
+    encoder_hidden: int = _opt(64, "width of the encoder's Linear-LSTM-Linear layers", low=1)
     encoder_precision: str = _opt("float32", "bfloat16 runs the encoder update's Linear and LSTM under "
                                   "autocast (about 2x faster on CPUs with AMX; slightly different numbers); "
                                   "acting and the SAC contexts stay float32",
                                   choices=("float32", "bfloat16"))
     context_batch_size: int = _opt(128, "N: windows per encoder update (InfoNCE batch)", low=2)
-    context_warmup_updates: int = _opt(0, "encoder updates run once at update_start, before the first SAC "
+    context_warmup_updates: int = _opt(2000, "encoder updates run once at update_start, before the first SAC "
                                        "update, so SAC starts from a context that already carries the task", low=0)
     context_update_every: int = _opt(5000, "N_c: run encoder updates every this many env steps", low=1)
-    context_updates_per_step: float = _opt(1.0, "encoder updates per env step in each burst",
+    context_updates_per_step: float = _opt(0.1, "encoder updates per env step in each burst",
                                            low=0, low_open=True)
 
     # --- evaluation and logging ---
@@ -235,6 +236,16 @@ PRESETS["lcsac"] = {key: defaults()[key] for key in PAPER}  # switching back fro
 
 # Where the lcsac defaults depart from the paper, and the measurement that says why (README, "Defaults").
 DEPARTURES: dict[str, str] = {
+    "encoder_objective": "PointGoal, 20k steps, 2 seeds, same schedule: reward decoding -11.7 +- 1.6, InfoNCE "
+                         "-23.0 +- 2.7 (docs/results/screens)",
+    "encoder_lr": "with 3e-4 no variant beat SAC in 20k steps (-30 to -38, screen 1); with 3e-3, -10 to -13",
+    "encoder_hidden": "the LSTM is the encoder update's cost (21 ms at 128, 7 ms at 64, 1 thread); at 128 the "
+                      "reward decoder did not learn in 2000 updates (loss 0.054 vs 0.007)",
+    "context_warmup_updates": "no warm-up: -15.0 +- 3.6 at 20k; with it -11.7 +- 1.6 (screen 2)",
+    "context_updates_per_step": "keeps LC-SAC within 2x SAC per env step; 500 updates every 5000 steps give "
+                                "-10.5 +- 2.2 at 20k (screen 2)",
+    "refresh_contexts": "contexts as stored at collection time: -18.6 +- 0.4 at 20k; refreshed -11.7 +- 1.6 "
+                        "(screen 3)",
     "context_squash": "unbounded contexts make SAC diverge on PointGoal (|c| ~ 16 after one burst)",
 }
 
