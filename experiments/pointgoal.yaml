@@ -1,5 +1,6 @@
-# The built-in hidden-goal task, against the oracle (the goal revealed) and the simplest baseline that could
-# win (SAC on the last 3 raw transitions). The paper's preset is the slow one and runs last.
+# The built-in hidden-goal task: LC-SAC (the defaults) against the oracle (the goal revealed), SAC, the
+# simplest baseline that could win (SAC on the last 3 raw transitions), the paper's preset and its frozen
+# random encoder (what the released code ran). The paper's preset is the slow one: 3 seeds, and it runs last.
 name: pointgoal
 steps: 50000
 eval_every: 2000
@@ -7,9 +8,9 @@ seeds: 5
 base: {eval_episodes: 20, checkpoint_every: 10000}
 envs: [lcsac/PointGoal-v0]
 variants:
-  oracle: {algo: sac, env_options: reveal=true}
-  SAC: {algo: sac}
-  SAC-history-3: {algo: sac, history_length: 3}
   LC-SAC: {algo: lcsac}
+  SAC-history-3: {algo: sac, history_length: 3}
+  SAC: {algo: sac}
+  oracle: {algo: sac, env_options: reveal=true}
   LC-SAC-paper-frozen-encoder: {algo: lcsac, preset: paper, freeze_encoder: true}
-  LC-SAC-paper: {algo: lcsac, preset: paper}
+  LC-SAC-paper: {algo: lcsac, preset: paper, seeds: 3}   # 28 min a run on one core

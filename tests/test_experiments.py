@@ -158,9 +158,10 @@ def test_the_ray_backend_writes_the_same_run_directories(tmp_path, capsys):
 def test_a_variant_preset_comes_first_and_env_options_add_to_each_env():
     spec = {"steps": 1000, "eval_every": 100, "seeds": 1, "base": {"eval_episodes": 7},
             "envs": ["lcsac/PointGoal-v0", "lcsac/PointGoal-v0?n_goals=4"],
-            "variants": {"paper": {"preset": "paper", "window": 9},
+            "variants": {"paper": {"preset": "paper", "window": 9, "seeds": [4]},
                          "oracle": {"algo": "sac", "env_options": "reveal=true"}}}
     runs = {(r.env, r.variant): r.config for r in experiments.expand(spec)}
+    assert [r.seed for r in experiments.expand(spec) if r.variant == "paper"] == [4, 4]  # its own seeds
     paper = runs[("lcsac/PointGoal-v0", "paper")]
     assert paper.preset == "paper" and paper.context_squash == "none" and paper.window == 9
     assert (paper.steps, paper.eval_every, paper.eval_episodes) == (1000, 100, 7)  # the grid's, not the preset's

@@ -190,3 +190,14 @@ def test_a_short_run_with_the_defaults_carries_the_goal_far_better_than_a_frozen
     trained, frozen = (LCSAC(c).learn()[-1] for c in (cfg, cfg.replace(freeze_encoder=True)))
     assert trained["probe_r2"] > frozen["probe_r2"] + 0.25, (trained, frozen)
     assert trained["return_mean"] > frozen["return_mean"] + 5.0, (trained, frozen)
+
+
+def test_probe_split_puts_each_repeated_task_in_both_halves():
+    from lcsac.probe import _fitting_episodes
+
+    # episodes 0..5 with tasks A A B B C C: alternating by order would fit 0, 2, 4 and score 1, 3, 5 (fine),
+    # but tasks A B B A C C would fit A, B, C and score B, A, C only by luck; stratified it always does
+    tasks = np.array([[0.0], [1.0], [1.0], [0.0], [2.0], [2.0], [3.0], [4.0]])
+    episodes = np.arange(8)
+    fit = _fitting_episodes(episodes, tasks)
+    assert sorted(fit) == [0, 1, 4, 6]  # one of each repeated task, then every other task seen once

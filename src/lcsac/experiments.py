@@ -15,7 +15,8 @@ scale is recorded in `OUT/experiment.yaml`. The runner skips complete runs and r
       LC-SAC: {algo: lcsac}
       SAC: {algo: sac}
       oracle: {algo: sac, env_options: reveal=true}   # env options added to each env id
-      paper: {algo: lcsac, preset: paper}              # a preset first, then the grid's steps and evaluation
+      paper: {algo: lcsac, preset: paper, seeds: 3}    # a preset first, then the grid's steps and evaluation;
+                                                       # a variant may run its own seeds
 """
 
 from __future__ import annotations
@@ -83,7 +84,8 @@ def expand(spec: dict, scale: float = 1.0) -> list[Run]:
             preset = fields.pop("preset", None)  # applied first, so the grid's steps and evaluation still hold
             options = fields.pop("env_options", None)  # e.g. reveal=true: the same task, in env's panel
             env_id = f"{env}{'&' if '?' in env else '?'}{options}" if options else env
-            for seed in seeds:
+            own = fields.pop("seeds", None)  # a slow variant may run fewer seeds
+            for seed in seeds if own is None else (list(range(own)) if isinstance(own, int) else list(own)):
                 try:
                     base = Config.from_dict(shared, base=Config.from_dict({"preset": preset}) if preset else None)
                     config = Config.from_dict({"env": env_id, **fields, "seed": seed}, base=base)

@@ -4,9 +4,10 @@ At an evaluation the agent's contexts (from the 2nd step of each episode on) are
 task in force at that step (`info["hidden_task"]`). A ridge regression from the context and its
 second-order terms (so a task encoded nonlinearly still counts) to the task is fitted on half of the
 episodes and scored on the other half (split by episode, so a context cannot be matched to its own
-episode's label). `probe_r2` is the held-out R² (1 − held-out squared error / the task's variance over
-all episodes), the mean over the task's dimensions (each floored at -1):
-about 1 when the context determines the task, about 0 (or below) when it says nothing about it.
+episode's label; stratified by task, so each of a few discrete tasks is in both halves where it can be).
+`probe_r2` is the held-out R² (1 − held-out squared error / the task's variance over all episodes), the
+mean over the task's dimensions (each floored at -1): about 1 when the context determines the task, about
+0 (or below) when it says nothing about it.
 """
 
 from __future__ import annotations
@@ -25,19 +26,37 @@ def quadratic_features(x: np.ndarray) -> np.ndarray:
     return np.concatenate([x, x[:, i] * x[:, j]], axis=1)
 
 
+def _fitting_episodes(episodes: np.ndarray, tasks: np.ndarray) -> list | None:
+    """Every other episode of each task (by the task at the episode's first sample, in order of appearance),
+    then every other one of the tasks seen once; None with fewer than 2 episodes. Stratified so that a task
+    drawn from a small set is not left out of the fitting half by chance: a probe that extrapolates to a
+    context cluster it never saw measures its own luck, not the context."""
+    first = dict(zip(episodes.tolist()[::-1], map(tuple, np.round(tasks[::-1], 6)), strict=True))
+    order = list(dict.fromkeys(episodes.tolist()))
+    if len(order) < 2:
+        return None
+    by_task: dict[tuple, list] = {}
+    for e in order:
+        by_task.setdefault(first[e], []).append(e)
+    repeated = [group for group in by_task.values() if len(group) > 1]
+    singles = [group[0] for group in by_task.values() if len(group) == 1]
+    return [e for group in repeated for e in group[::2]] + singles[::2]
+
+
 def probe_r2(contexts: np.ndarray, tasks: np.ndarray, episodes: np.ndarray) -> float | None:
     """Held-out R² of the ridge probe; None when it cannot be measured (no context, no task, < 2 episodes).
 
-    contexts [n, d], tasks [n, k], episodes [n] (the episode each sample came from). Even-numbered
-    episodes (in order of appearance) fit the probe, odd-numbered ones score it.
+    contexts [n, d], tasks [n, k], episodes [n] (the episode each sample came from). Half of the episodes
+    fit the probe and the other half score it, every other episode of each task (`_fitting_episodes`).
     """
     contexts, tasks = np.asarray(contexts, np.float64), np.asarray(tasks, np.float64).reshape(len(contexts), -1)
     if contexts.ndim != 2 or contexts.shape[1] == 0 or tasks.shape[1] == 0:
         return None
-    order = {e: k for k, e in enumerate(dict.fromkeys(np.asarray(episodes).tolist()))}
-    if len(order) < 2:
+    episodes = np.asarray(episodes)
+    fitting = _fitting_episodes(episodes, tasks)
+    if fitting is None:
         return None
-    fit = np.array([order[e] % 2 == 0 for e in np.asarray(episodes).tolist()])
+    fit = np.isin(episodes, fitting)
     x = quadratic_features(contexts)
     mean, std = x[fit].mean(0), x[fit].std(0) + 1e-8
     x = np.concatenate([(x - mean) / std, np.ones((len(x), 1))], axis=1)
