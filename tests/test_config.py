@@ -7,14 +7,17 @@ from hypothesis import strategies as st
 from lcsac.config import Config, ConfigError
 
 
-def test_defaults_are_the_papers():
+def test_sac_defaults_are_the_papers_and_the_preset_gives_the_rest():
     c = Config()
     assert (c.lr, c.gamma, c.tau, c.alpha, c.batch_size, c.buffer_size) == (3e-4, 0.99, 0.005, 0.2, 128, 10**6)
     assert (c.update_start, c.rl_update_every, c.context_update_every) == (2000, 50, 5000)
-    assert (c.context_dim, c.window, c.encoder_hidden, c.hidden_sizes) == (5, 20, 128, [256, 256])
+    assert (c.context_dim, c.window, c.hidden_sizes) == (5, 20, [256, 256])
     assert (c.context_type, c.context_mode, c.positive, c.anchors, c.horizon) == (
         "deterministic", "window", "sar", "last", 1)
     assert (c.beta_critic, c.beta_kl, c.freeze_encoder, c.eval_every, c.eval_episodes) == (0, 0, False, 10_000, 10)
+    p = Config.from_dict({"preset": "paper"})
+    assert (p.encoder_hidden, p.encoder_objective, p.encoder_lr, p.context_updates_per_step) == (
+        128, "infonce", 3e-4, 1.0)
 
 
 def test_values_are_coerced_as_users_expect():
@@ -42,13 +45,14 @@ def test_all_errors_are_reported_together():
     assert "lr=" in str(e.value) and "window=" in str(e.value)
 
 
-valid_configs = st.fixed_dictionaries({}, optional={
+valid_configs = st.fixed_dictionaries({"encoder_objective": st.just("infonce")}, optional={
     "lr": st.floats(1e-6, 1.0), "gamma": st.floats(0.01, 1.0), "tau": st.floats(1e-4, 1.0),
     "window": st.integers(1, 200), "context_dim": st.integers(1, 32), "horizon": st.integers(1, 5),
     "context_type": st.sampled_from(["deterministic", "probabilistic"]),
     "anchors": st.sampled_from(["last", "all"]), "positive": st.sampled_from(["sar", "s"]),
     "hidden_sizes": st.lists(st.integers(1, 512), min_size=1, max_size=4),
     "freeze_encoder": st.booleans(), "rl_updates_per_step": st.floats(0.01, 4.0),
+    "decode_horizon": st.integers(0, 50), "context_warmup_updates": st.integers(0, 5000),
 })
 
 

@@ -12,7 +12,7 @@ from lcsac import LCSAC
 def test_acting_context_equals_context_recomputed_from_buffer(mode, tiny):
     # No updates (update_start > steps): the encoder is the same at collection time and now.
     model = LCSAC(tiny(update_start=10_000, steps=400, context_mode=mode, window=8,
-                         eval_every=10_000))
+                         eval_every=10_000, refresh_contexts=mode == "window"))
     model.learn()
     agent = model.agent
     slots = np.arange(len(agent.rl_buffer))
@@ -56,7 +56,8 @@ def test_first_context_of_an_episode_is_the_all_padding_context(tiny):
 
 @pytest.mark.parametrize("mode", ["window", "episode"])
 def test_refresh_after_an_encoder_change_equals_recomputing_the_window(mode, tiny):
-    model = LCSAC(tiny(update_start=10_000, steps=1, context_mode=mode, window=6))
+    model = LCSAC(tiny(update_start=10_000, steps=1, context_mode=mode, window=6,
+                       refresh_contexts=mode == "window"))
     history, encoder = model.agent.history(training=False), model.agent.encoder
     rng = np.random.default_rng(0)
     history.reset()

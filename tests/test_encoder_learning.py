@@ -12,7 +12,7 @@ def predictable_agent(**fields) -> Agent:
     """An agent whose D_c holds episodes with a hidden per-episode action vector g: a_t = g, so the
     next transition is predictable from the window (and only from it)."""
     cfg = Config(**{"encoder_hidden": 32, "context_batch_size": 64, "buffer_size": 4000, "encoder_lr": 3e-3,
-                    "encoder_objective": "infonce", **fields})
+                    "encoder_objective": "infonce", "refresh_contexts": False, **fields})
     env = make("lcsac/PointGoal-v0")
     torch.manual_seed(0)
     agent = Agent(cfg, env.observation_space, env.action_space)

@@ -150,13 +150,15 @@ class Config:
             if self.autotune_alpha and self.alpha <= 0:
                 errors.append(f"alpha={self.alpha}: autotune_alpha needs an initial alpha > 0")
             if self.refresh_contexts and self.context_mode != "window":
-                errors.append("refresh_contexts=True: needs context_mode=window")
+                errors.append("refresh_contexts=True (the default): needs context_mode=window; with "
+                              "context_mode=episode set refresh_contexts=false")
             if self.recompute_context and self.context_mode != "window":
                 errors.append("recompute_context=True: needs context_mode=window")
             if self.compile and self.sac_update != "fused":
                 errors.append("compile=True: compiles the fused update; needs sac_update=fused")
             if self.encoder_objective == "reward" and self.anchors != "last":
-                errors.append("encoder_objective=reward: decodes from one context per window; needs anchors=last")
+                errors.append("encoder_objective=reward (the default) decodes from one context per window: needs "
+                              "anchors=last; anchors=all is for encoder_objective=infonce")
             if self.beta_kl > 0 and self.context_type != "probabilistic":
                 errors.append(f"beta_kl={self.beta_kl}: the KL term needs context_type=probabilistic")
         if errors:
