@@ -201,3 +201,28 @@ def test_probe_split_puts_each_repeated_task_in_both_halves():
     episodes = np.arange(8)
     fit = _fitting_episodes(episodes, tasks)
     assert sorted(fit) == [0, 1, 4, 6]  # one of each repeated task, then every other task seen once
+
+
+def test_episode_mode_refresh_gives_back_the_contexts_acted_with_and_follows_the_encoder(tiny):
+    from lcsac.trainer import LCSAC
+
+    model = LCSAC(tiny(steps=460, update_start=10_000, buffer_size=300, context_mode="episode",
+                       refresh_contexts=True, eval_every=10_000))
+    model.learn()  # no updates: what was stored is what the current encoder gives; the ring has wrapped
+    agent = model.agent
+    stored = agent.rl_buffer.context.copy(), agent.rl_buffer.next_context.copy()
+    agent.refresh_contexts(chunk=32)
+    assert np.allclose(agent.rl_buffer.context, stored[0], atol=1e-5)
+    assert np.allclose(agent.rl_buffer.next_context, stored[1], atol=1e-5)
+    with torch.no_grad():
+        for p in agent.encoder.parameters():
+            p.add_(0.1 * torch.randn_like(p))
+    agent.refresh_contexts()
+    dc, slots = agent.context_buffer, np.arange(len(agent.rl_buffer))
+    recent = slots[(dc.offset[slots] < 8) & (dc.global_step(slots) - dc.offset[slots] >= dc.total - len(dc))]
+    batch = dc.windows(recent, window=8, horizon=1, mode="episode")
+    with torch.no_grad():
+        mu = agent.encoder(torch.as_tensor(batch.seq))[0].mu.numpy()
+    rows = np.arange(len(recent))
+    assert np.allclose(agent.rl_buffer.context[recent], mu[rows, batch.anchor], atol=1e-5)
+    assert np.allclose(agent.rl_buffer.next_context[recent], mu[rows, batch.anchor + 1], atol=1e-5)

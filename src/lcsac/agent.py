@@ -115,16 +115,18 @@ class Agent:
 
     @torch.no_grad()
     def refresh_contexts(self, chunk: int = 4096) -> None:
-        """Recompute every c and c' stored in D_rl with the current encoder (window mode).
+        """Recompute every c and c' stored in D_rl with the current encoder.
 
-        One window per stored step: c'_t = q(e_{t-l+1..t}) is computed, and c_t is c'_{t-1} of the same
-        episode (or the all-padding context at an episode start); only a step whose predecessor has left
-        the FIFO has its c_t computed from its own window.
+        Window mode, one window per stored step: c'_t = q(e_{t-l+1..t}) is computed, and c_t is c'_{t-1}
+        of the same episode (or the all-padding context at an episode start); only a step whose predecessor
+        has left the FIFO has its c_t computed from its own window. Episode mode: one LSTM run per episode.
         """
         rl, dc, length = self.rl_buffer, self.context_buffer, self.config.window
         n = len(rl)
         if n == 0:
             return
+        if self.config.context_mode == "episode":
+            return self._refresh_episodes(chunk // 16)
         slots = np.arange(n)
         for start in range(0, n, chunk):
             part = slots[start : start + chunk]
@@ -138,6 +140,27 @@ class Agent:
         orphans = slots[(offset > 0) & ~has_prev]
         if len(orphans):
             rl.context[orphans] = self.recompute_contexts(orphans)[0].cpu().numpy()
+
+    @torch.no_grad()
+    def _refresh_episodes(self, chunk: int) -> None:
+        """Episode mode: c_t is the encoder's output after [0, e_0, …, e_{t-1}], c'_t the one after e_t, so
+        one run over each stored episode gives both. An episode whose start has left the FIFO keeps the
+        contexts it was stored with (there is nothing to recompute them from)."""
+        rl, dc = self.rl_buffer, self.context_buffer
+        n = len(rl)
+        slots = (np.arange(dc.total - n, dc.total) % dc.capacity)  # oldest first
+        starts = np.flatnonzero(dc.offset[slots] == 0)
+        ends = np.append(starts[1:], n)
+        for first in range(0, len(starts), chunk):
+            begin, stop = starts[first : first + chunk], ends[first : first + chunk]
+            longest = int((stop - begin).max())
+            seq = np.zeros((len(begin), longest + 1, dc.transition.shape[1]), dtype=np.float32)
+            for row, (a, b) in enumerate(zip(begin, stop, strict=True)):
+                seq[row, 1 : b - a + 1] = dc.transition[slots[a:b]]
+            mu = self.encoder(self._tensor(seq))[0].mu.cpu().numpy()  # [E, longest + 1, d]
+            for row, (a, b) in enumerate(zip(begin, stop, strict=True)):
+                rl.context[slots[a:b]] = mu[row, : b - a]
+                rl.next_context[slots[a:b]] = mu[row, 1 : b - a + 1]
 
     def update_encoder(self, windows: WindowBatch | None = None) -> dict[str, Tensor]:
         """Phase 3: one step on J_q(ω) = L_CP + β1·L_critic + β2·KL(q(c|e) ‖ N(0, I)) (eq. 5)."""

@@ -111,7 +111,7 @@ class Config:
     recompute_context: bool = _opt(False, "recompute c and c' of each SAC batch with the current encoder "
                                    "(window mode; the paper found it unstable, so off by default)")
     refresh_contexts: bool = _opt(True, "after every encoder burst recompute every c, c' stored in D_rl with "
-                                  "the new encoder (window mode): SAC sees one encoder's contexts at a time")
+                                  "the new encoder: SAC sees one encoder's contexts at a time")
     encoder_lr: float = _opt(3e-3, "Adam learning rate of the encoder (and W or the reward decoder)",
                              low=0, low_open=True)
     encoder_hidden: int = _opt(64, "width of the encoder's Linear-LSTM-Linear layers", low=1)
@@ -149,9 +149,6 @@ class Config:
                               f"context_batch_size ({max(self.batch_size, self.context_batch_size)})")
             if self.autotune_alpha and self.alpha <= 0:
                 errors.append(f"alpha={self.alpha}: autotune_alpha needs an initial alpha > 0")
-            if self.refresh_contexts and self.context_mode != "window":
-                errors.append("refresh_contexts=True (the default): needs context_mode=window; with "
-                              "context_mode=episode set refresh_contexts=false")
             if self.recompute_context and self.context_mode != "window":
                 errors.append("recompute_context=True: needs context_mode=window")
             if self.compile and self.sac_update != "fused":
