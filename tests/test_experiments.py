@@ -114,9 +114,9 @@ def test_plot_and_summarize_commands_write_their_files(tmp_path, capsys):
     synthetic(tmp_path)
     assert main(["plot", str(tmp_path), "--out", str(tmp_path / "fig.png")]) == 0
     assert (tmp_path / "fig.png").stat().st_size > 0 and (tmp_path / "fig.svg").exists()
-    assert "| lcsac_PointGoal-v0 | A | 3 | 3.000 ± 0.816 | 2.000 | - |" in capsys.readouterr().out
+    assert "| lcsac_PointGoal-v0 | A | 3 | 200 | 3.000 ± 0.816 | 2.000 | - |" in capsys.readouterr().out
     assert main(["summarize", str(tmp_path), "--threshold", "2.5"]) == 0
-    assert "| A | 3 | 3.000 ± 0.816 | 2.000 | 200 |" in (tmp_path / "summary.md").read_text()
+    assert "| A | 3 | 200 | 3.000 ± 0.816 | 2.000 | 200 |" in (tmp_path / "summary.md").read_text()
     rows = list(csv.DictReader((tmp_path / "summary.csv").open()))
     assert {r["variant"] for r in rows} == {"A", "B"} and (tmp_path / "summary.png").exists()
     assert main(["plot", str(tmp_path / "empty")]) == 2

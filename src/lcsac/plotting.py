@@ -86,14 +86,15 @@ def summary_rows(curves: dict[str, dict[str, Curve]], threshold: float | None = 
 
 
 def format_table(rows: list[dict]) -> str:
-    lines = ["| env | variant | seeds | final mean ± std | AUC | steps to threshold | worst drop | final probe_r2 "
-             "| wall s/run |", "|---|---|---|---|---|---|---|---|---|"]
+    lines = ["| env | variant | seeds | final step | final mean ± std | AUC | steps to threshold | worst drop "
+             "| final probe_r2 | wall s/run |", "|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
         reached = "-" if r["steps_to_threshold"] is None else f"{r['steps_to_threshold']:,}"
         drop = "-" if r.get("worst_drop") is None else f"{r['worst_drop']:.2f}"
         probe = "-" if r.get("probe_r2") is None else f"{r['probe_r2']:.2f} ± {r['probe_r2_std']:.2f}"
         wall = "-" if r.get("wall_s") is None else f"{r['wall_s']:.0f}"
-        lines.append(f"| {r['env']} | {r['variant']} | {r['seeds']} | {r['final_mean']:.3f} ± {r['final_std']:.3f} "
+        lines.append(f"| {r['env']} | {r['variant']} | {r['seeds']} | {r['final_step']:,} "
+                     f"| {r['final_mean']:.3f} ± {r['final_std']:.3f} "
                      f"| {r['auc']:.3f} | {reached} | {drop} | {probe} | {wall} |")
     return "\n".join(lines)
 
