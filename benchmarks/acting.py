@@ -26,7 +26,8 @@ def per_step_ms(fn, steps: int) -> float:
 
 
 def time_mode(env_id: str, mode: str, steps: int, threads: int) -> dict[str, float]:
-    model = LCSAC(Config(env=env_id, steps=1, threads=threads, context_mode=mode))
+    model = LCSAC(Config.from_dict({"preset": "paper", "env": env_id, "steps": 1, "threads": threads,
+                                    "context_mode": mode}))  # the paper's LSTM 128, as the README's figures
     agent, history = model.agent, model.agent.history(training=True)
     obs = model.env.observation_space.sample().astype(np.float32)
     act = model.env.action_space.sample()

@@ -28,11 +28,13 @@ HIDDEN, BATCH, ENV_ID, ALPHA = 256, 256, "HalfCheetah-v5", 0.2
 def run_lcsac(algo: str, start: int, steps: int, threads: int, **overrides) -> dict:
     from lcsac import LCSAC, Config
 
-    cfg = Config(algo=algo, env=ENV_ID, steps=start, seed=0, threads=threads, batch_size=BATCH,
-                 hidden_sizes=[HIDDEN, HIDDEN], alpha=ALPHA, update_start=start, eval_every=10**9,
-                 eval_episodes=1, buffer_size=start + steps, context_batch_size=128,
-                 # the paper's one encoder update per env step, in bursts short enough to fall in the window
-                 context_update_every=50, **overrides)
+    # LC-SAC rows: the paper's encoder (InfoNCE, LSTM 128, one update per env step, in bursts short enough to
+    # fall in the timed window), with the bounded head so that nothing diverges while it is timed.
+    cfg = Config.from_dict({"preset": "paper", "context_squash": "tanh", "algo": algo, "env": ENV_ID,
+                            "steps": start, "seed": 0, "threads": threads, "batch_size": BATCH,
+                            "hidden_sizes": [HIDDEN, HIDDEN], "alpha": ALPHA, "update_start": start,
+                            "eval_every": 10**9, "eval_episodes": 1, "buffer_size": start + steps,
+                            "context_batch_size": 128, "context_update_every": 50, **overrides})
     model = LCSAC(cfg)
     began = time.perf_counter()
     model.learn(progress=False)  # random actions up to learning start, then the first burst (and compile)
@@ -159,7 +161,8 @@ def time_encoder_update(threads: int, updates: int = 30, rounds: int = 3, with_f
 
     from lcsac import LCSAC, Config
 
-    model = LCSAC(Config(env=ENV_ID, steps=1, threads=threads, buffer_size=5000, **overrides))
+    model = LCSAC(Config.from_dict({"preset": "paper", "env": ENV_ID, "steps": 1, "threads": threads,
+                                    "buffer_size": 5000, **overrides}))
     torch.set_num_threads(threads)
     agent, rng = model.agent, np.random.default_rng(0)
     obs_dim, act_dim = agent.obs_dim, agent.act_dim
