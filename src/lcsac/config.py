@@ -259,9 +259,9 @@ def describe_fields() -> str:
     """Every config field with its default and help, for `lcsac train --help`; where the paper's value
     differs, it is given with the measured reason for the departure."""
     lines = []
-    differ = paper_differences()
+    differ, default_of = paper_differences(), defaults()
     for f in fields(Config):
-        default = defaults()[f.name]
+        default = default_of[f.name]
         allowed = f" {{{'|'.join(f.metadata['choices'])}}}" if f.metadata["choices"] else ""
         lines.append(f"  {f.name}{allowed} = {default!r}\n      {f.metadata['help']}")
         if f.name in differ:

@@ -2,7 +2,7 @@
 
 `encoder_objective=reward` (an lcsac addition, in the spirit of VariBAD's reward decoder): the context
 c_t of a window must predict the reward r_p = R(s_p, a_p) at every step p of a segment around it, the
-window's own l steps and `horizon` steps after it, given only (s_p, a_p):
+window's own l steps and `decode_horizon` steps after it, given only (s_p, a_p):
 
     L_R = mean over valid p of (D(c_t, s_p, a_p) − r_p)²
 

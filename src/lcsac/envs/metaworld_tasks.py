@@ -72,12 +72,13 @@ class MetaWorldTasks(gym.Env):
         inner_seed = int(self.np_random.integers(2**31)) if seed is not None else None
         obs, info = self._env.reset(seed=inner_seed)
         self._t = 0
-        return self._observe(obs), {**info, "task": self.task_index, "hidden_task": self.goal}
+        goal = self.goal
+        return self._observe(obs, goal), {**info, "task": self.task_index, "hidden_task": goal}
 
-    def _observe(self, obs: np.ndarray) -> np.ndarray:
+    def _observe(self, obs: np.ndarray, goal: np.ndarray) -> np.ndarray:
         obs = obs.astype(np.float64)
         if self.reveal:
-            obs[-3:] = self.goal  # Meta-World's goal slots (zero while the goal is hidden)
+            obs[-3:] = goal  # Meta-World's goal slots (zero while the goal is hidden)
         return obs
 
     def _set_task(self, task) -> None:
@@ -93,9 +94,9 @@ class MetaWorldTasks(gym.Env):
         obs, rew, terminated, truncated, info = self._env.step(np.asarray(action, dtype=np.float32))
         self._t += 1
         truncated = bool(truncated) or self._t >= self.max_episode_steps
-        info = {**info, "task": self.task_index, "success": float(info.get("success", 0.0)),
-                "hidden_task": self.goal}
-        return self._observe(obs), float(rew), bool(terminated), truncated, info
+        goal = self.goal
+        info = {**info, "task": self.task_index, "success": float(info.get("success", 0.0)), "hidden_task": goal}
+        return self._observe(obs, goal), float(rew), bool(terminated), truncated, info
 
     @property
     def goal(self) -> np.ndarray:
