@@ -101,7 +101,6 @@ def test_fused_sac_update_equals_the_autograd_one(context_dim, hidden, autotune,
             params = [dict(plain.named_parameters())[n] for n, p in fused.named_parameters()
                       if any(p is q for q in getattr(fused, name).param_groups[0]["params"])]
             setattr(plain, name, torch.optim.Adam(params, lr=3e-3, fused=True))
-    plain._params, plain._target_params = list(plain.critic.parameters()), list(plain.critic_target.parameters())
     update = FusedUpdate(fused, compile=compiled)
     g = torch.Generator().manual_seed(1)
     for step in range(6):
@@ -171,7 +170,6 @@ def test_a_failing_compile_warns_once_and_gives_the_uncompiled_numbers(monkeypat
     twin = copy.deepcopy(sac)
     twin.q_optimizer = torch.optim.Adam(twin.critic.parameters(), lr=1e-3, fused=True)
     twin.pi_optimizer = torch.optim.Adam(twin.actor.parameters(), lr=1e-3, fused=True)
-    twin._params, twin._target_params = list(twin.critic.parameters()), list(twin.critic_target.parameters())
     compiled, plain = FusedUpdate(sac, compile=True), FusedUpdate(twin)
     g = torch.Generator().manual_seed(2)
     b = Batch(torch.zeros(32, 0), torch.randn(32, 4, generator=g), torch.rand(32, 2, generator=g) * 2 - 1,

@@ -17,7 +17,8 @@ from lcsac.context import ContextHistory
 from lcsac.contrastive import InfoNCE
 from lcsac.decoder import RewardDecoder
 from lcsac.encoder import ContextEncoder
-from lcsac.fused import FusedUpdate, adam_step
+from lcsac.fused import FusedUpdate
+from lcsac.kernels import adam, adam_step
 from lcsac.sac import SAC, Batch
 
 
@@ -57,7 +58,7 @@ class Agent:
                 self.decoder = RewardDecoder(cfg.context_dim, self.obs_dim, self.act_dim).to(self.device)
                 objective = self.decoder
             self.encoder_parameters = [*self.encoder.parameters(), *objective.parameters()]
-            self.encoder_optimizer = torch.optim.Adam(self.encoder_parameters, lr=cfg.encoder_lr, fused=True)
+            self.encoder_optimizer = adam(self.encoder_parameters, cfg.encoder_lr)
             self.context_buffer = ContextBuffer(cfg.buffer_size, self.obs_dim, self.act_dim)
 
     # ------------------------------------------------------------------ acting

@@ -13,6 +13,11 @@ which fuses their pointwise operations around the same matrix products (about 20
 cores, about 5 s to compile, and a C++ compiler needed; without one it warns and runs uncompiled).
 `tests/test_equivalence.py` checks that it gives the parameters of `SAC.update` and of a textbook
 reference to 1e-5, compiled or not. Config `sac_update=autograd` selects the readable version instead.
+
+Guarded: it knows one network layout (Linear-ReLU actor trunk with mean and log-σ heads, ensemble
+critics on concat(s, c, a)). At construction it checks the SAC module is that layout, numerically as well
+(a probe batch through both forwards); if not, it warns once and every call runs `SAC.update`. The
+private PyTorch kernels it uses sit behind `lcsac.kernels`, which falls back to public API.
 """
 
 from __future__ import annotations
@@ -23,30 +28,65 @@ import warnings
 import torch
 from torch import Tensor
 
-from lcsac.sac import LOG_STD_MAX, LOG_STD_MIN, SAC, Batch
-
-_relu_backward = torch.ops.aten.threshold_backward  # grad * (h > 0), from the ReLU's output h
+from lcsac.kernels import adam_step, relu_backward
+from lcsac.sac import LOG_STD_MAX, LOG_STD_MIN, SAC, Actor, Batch, EnsembleLinear, TwinCritic
 
 
 class FusedUpdate:
-    """Callable like `SAC.update`; shares (does not copy) the SAC module's parameters and optimisers."""
+    """Callable like `SAC.update`; shares (does not copy) the SAC module's parameters and optimisers.
+
+    `unsupported` is None, or why this SAC module is not the layout the hand-written gradients are for
+    (then every call runs `SAC.update`).
+    """
 
     def __init__(self, sac: SAC, compile: bool = False) -> None:
         self.sac = sac
-        actor = sac.actor
-        self.trunk = [m for m in actor.trunk if isinstance(m, torch.nn.Linear)]
-        self.heads = [actor.mean, actor.log_std]
-        self.critic = list(sac.critic.layers)
-        self.target = list(sac.critic_target.layers)
+        self.compiled = False
+        self.unsupported = _layout_problem(sac)
+        if self.unsupported is None:
+            actor = sac.actor
+            self.trunk = [m for m in actor.trunk if isinstance(m, torch.nn.Linear)]
+            self.heads = [actor.mean, actor.log_std]
+            self.critic = list(sac.critic.layers)
+            self.target = list(sac.critic_target.layers)
+            self.unsupported = self._forward_mismatch()
+        if self.unsupported is not None:
+            warnings.warn(f"sac_update=fused: {self.unsupported}; running the autograd SAC update instead "
+                          "(same maths, slower)", RuntimeWarning, stacklevel=2)
+            return
         self.evaluation, self.improvement = self._policy_evaluation, self._policy_improvement
         self.compiled = compile
         if compile:  # the two phases hold every matrix product and pointwise op; Adam stays outside
             self.evaluation = torch.compile(self._policy_evaluation, dynamic=False)
             self.improvement = torch.compile(self._policy_improvement, dynamic=False)
 
-    # ------------------------------------------------------------------ the step
-    @torch.no_grad()  # no autograd graph at all: every gradient below is explicit
+    @torch.no_grad()
+    def _forward_mismatch(self) -> str | None:
+        """None if a probe batch gives the same outputs through the modules' forwards and through this
+        class's (which also catches another input order or activation). The probe has its own generator:
+        the run's random streams are untouched."""
+        actor = self.sac.actor
+        g = torch.Generator(device=actor.mean.weight.device).manual_seed(0)
+        in_actor, act_dim = actor.trunk[0].in_features, actor.mean.out_features
+        x = torch.randn(5, in_actor + act_dim, generator=g, device=g.device)
+        split = in_actor // 2  # an obs part and a context part, so that their order is tested
+        obs, context, act = x[:, :split], x[:, split:in_actor], x[:, in_actor:]
+        mean, log_std = actor(obs, context)
+        _, my_mean, _, my_log_std = self._actor_forward(x[:, :in_actor])
+        pairs = [(mean, my_mean), (log_std, my_log_std)]
+        for module, layers in ((self.sac.critic, self.critic), (self.sac.critic_target, self.target)):
+            pairs.append((module(obs, context, act), self._critic_forward(layers, x)[0]))
+        if all(a.shape == b.shape and torch.allclose(a, b, atol=1e-5) for a, b in pairs):
+            return None
+        return "a probe batch gives other outputs through the networks' own forwards (input order, activation?)"
+
     def __call__(self, b: Batch) -> dict[str, Tensor]:
+        if self.unsupported is not None:
+            return self.sac.update(b)
+        return self._step(b)
+
+    @torch.no_grad()  # no autograd graph at all: every gradient below is explicit
+    def _step(self, b: Batch) -> dict[str, Tensor]:
         sac = self.sac
         n_batch, act_dim = b.act.shape
         alpha = sac.alpha
@@ -61,7 +101,7 @@ class FusedUpdate:
         adam_step(sac.pi_optimizer, actor_grads)
         if sac.alpha_optimizer is not None:  # J(α) = −mean(log α (log π + H̄)), gradient in closed form
             adam_step(sac.alpha_optimizer, [-(log_pi + sac.target_entropy).mean()])
-        torch._foreach_lerp_(sac._target_params, sac._params, sac.tau)  # φ̄ ← τ φ + (1 − τ) φ̄
+        sac.soft_update()  # φ̄ ← τ φ + (1 − τ) φ̄
         return {"loss_q": loss_q, "loss_pi": loss_pi, "alpha": sac.alpha, "q_mean": q_pi.mean(),
                 "entropy": -log_pi.mean()}
 
@@ -84,10 +124,7 @@ class FusedUpdate:
         before the policy step): Q_hat = r + γ(1 − d)(min_i Q̄_i(s', a') − α log π(a'|s'))."""
         actor, n_batch = self.sac.actor, obs.shape[0]
         x_pi = torch.cat([torch.cat([next_obs, next_context], 1), torch.cat([obs, context], 1)])
-        h_pi = self._trunk_forward(x_pi)
-        mean, raw = (torch.addmm(head.bias, h_pi[-1], head.weight.t()) for head in self.heads)
-        squashed = torch.tanh(raw)
-        log_std = LOG_STD_MIN + 0.5 * (LOG_STD_MAX - LOG_STD_MIN) * (squashed + 1)
+        h_pi, mean, squashed, log_std = self._actor_forward(x_pi)
         std = log_std.exp()
         y = torch.tanh(mean + std * eps)
         one_minus_y2 = 1 - y * y
@@ -126,12 +163,15 @@ class FusedUpdate:
         return (alpha * log_pi - q_pi).mean(), grads, q_pi, log_pi
 
     # ------------------------------------------------------------------ networks and their gradients
-    def _trunk_forward(self, x: Tensor) -> list[Tensor]:
+    def _actor_forward(self, x: Tensor) -> tuple[list[Tensor], Tensor, Tensor, Tensor]:
+        """The trunk's layer outputs, the mean, tanh of the raw log σ head, and log σ, from x = [s, c]."""
         hs = []
         for layer in self.trunk:
             x = torch.addmm(layer.bias, x, layer.weight.t()).relu_()
             hs.append(x)
-        return hs
+        mean, raw = (torch.addmm(head.bias, hs[-1], head.weight.t()) for head in self.heads)
+        squashed = torch.tanh(raw)
+        return hs, mean, squashed, LOG_STD_MIN + 0.5 * (LOG_STD_MAX - LOG_STD_MIN) * (squashed + 1)
 
     def _actor_backward(self, hs: list[Tensor], x: Tensor, grad_mean: Tensor, grad_raw: Tensor) -> list[Tensor]:
         """Gradients of the actor's parameters (in `actor.parameters()` order) from dJ/d mean and
@@ -141,7 +181,7 @@ class FusedUpdate:
         g = torch.addmm(torch.mm(grad_mean, self.heads[0].weight), grad_raw, self.heads[1].weight)
         trunk_grads: list[Tensor] = []
         for k in reversed(range(len(self.trunk))):
-            g = _relu_backward(g, hs[k], 0.0)
+            g = relu_backward(g, hs[k])
             trunk_grads[:0] = [g.t() @ (hs[k - 1] if k > 0 else x), g.sum(0)]
             if k > 0:
                 g = g @ self.trunk[k].weight
@@ -163,35 +203,35 @@ class FusedUpdate:
         for k in reversed(range(len(self.critic))):
             grads[:0] = [hs[k].mT @ g, g.sum(1, keepdim=True)]
             if k > 0:
-                g = _relu_backward(g @ self.critic[k].weight.mT, hs[k], 0.0)
+                g = relu_backward(g @ self.critic[k].weight.mT, hs[k])
         return grads
 
     def _critic_action_grad(self, hs: list[Tensor], g: Tensor, act_dim: int) -> Tensor:
         """d(Σ_i g_i·Q_i)/da for the last `act_dim` input columns, summed over the ensemble: [B, |a|]."""
         for k in reversed(range(1, len(self.critic))):
-            g = _relu_backward(torch.bmm(g, self.critic[k].weight.mT), hs[k], 0.0)
+            g = relu_backward(torch.bmm(g, self.critic[k].weight.mT), hs[k])
         return torch.bmm(g, self.critic[0].weight[:, -act_dim:].mT).sum(0)
 
 
-def adam_step(optimizer: torch.optim.Adam, grads: list[Tensor]) -> None:
-    """`optimizer.step()` with `grads` (in parameter order) for one plain fused-Adam group, without the
-    Python wrapping around the kernel (hooks, regrouping by device): it costs as much as the kernel here."""
-    (group,) = optimizer.param_groups
-    if not group["fused"] or group["amsgrad"] or group["weight_decay"] or group["maximize"]:
-        raise ValueError("adam_step runs the kernel of plain fused Adam (fused=True, no amsgrad, weight decay "
-                         "or maximize)")
-    params = group["params"]
-    states = [optimizer.state[p] for p in params]
-    if not states[0]:  # the first step creates the state
-        for p, g in zip(params, grads, strict=True):
-            p.grad = g
-        optimizer.step()
-        for p in params:
-            p.grad = None
-        return
-    steps = [s["step"] for s in states]
-    torch._foreach_add_(steps, 1)
-    beta1, beta2 = group["betas"]
-    torch._fused_adam_(params, grads, [s["exp_avg"] for s in states], [s["exp_avg_sq"] for s in states], [],
-                       steps, amsgrad=False, lr=group["lr"], beta1=beta1, beta2=beta2, weight_decay=0.0,
-                       eps=group["eps"], maximize=False, grad_scale=None, found_inf=None)
+def _layout_problem(sac: SAC) -> str | None:
+    """None if `sac` has the network and optimiser types and layer lists the hand-written gradients are
+    for; else what differs (`FusedUpdate._forward_mismatch` then checks the numbers)."""
+    actor, critics = sac.actor, (sac.critic, sac.critic_target)
+    if type(actor) is not Actor or any(type(c) is not TwinCritic for c in critics):
+        return f"the networks are {type(actor).__name__} and {type(sac.critic).__name__}, not Actor and TwinCritic"
+    kinds = [type(m) for m in actor.trunk]
+    if not kinds or kinds != [torch.nn.Linear, torch.nn.ReLU] * (len(kinds) // 2):
+        return f"the actor's trunk is {[k.__name__ for k in kinds]}, not Linear-ReLU pairs"
+    if type(actor.mean) is not torch.nn.Linear or type(actor.log_std) is not torch.nn.Linear:
+        return "the actor's heads are not Linear layers"
+    if any(type(layer) is not EnsembleLinear for c in critics for layer in c.layers):
+        return "the critics' layers are not EnsembleLinear"
+    for name in ("q_optimizer", "pi_optimizer", "alpha_optimizer"):
+        opt = getattr(sac, name)
+        if opt is not None and (type(opt) is not torch.optim.Adam or len(opt.param_groups) != 1
+                                or any(opt.param_groups[0][k] for k in ("amsgrad", "weight_decay", "maximize"))):
+            return f"{name} is not plain one-group Adam"
+    for opt, module in ((sac.q_optimizer, sac.critic), (sac.pi_optimizer, sac.actor)):
+        if [id(p) for p in opt.param_groups[0]["params"]] != [id(p) for p in module.parameters()]:
+            return "an optimiser's parameters are not its network's, in order"
+    return None

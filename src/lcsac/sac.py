@@ -13,6 +13,8 @@ from dataclasses import dataclass
 import torch
 from torch import Tensor, nn
 
+from lcsac import kernels
+
 LOG_STD_MIN, LOG_STD_MAX = -5.0, 2.0
 
 
@@ -118,20 +120,22 @@ class SAC(nn.Module):
         self.critic_target = TwinCritic(obs_dim + context_dim + act_dim, hidden_sizes)
         self.critic_target.load_state_dict(self.critic.state_dict())
         self.critic_target.requires_grad_(False)
-        self._params, self._target_params = list(self.critic.parameters()), list(self.critic_target.parameters())
         self.gamma, self.tau, self.autotune = gamma, tau, autotune_alpha
         self.log_alpha = nn.Parameter(torch.tensor(math.log(alpha) if alpha > 0 else -math.inf),
                                       requires_grad=autotune_alpha)
         self.target_entropy = -float(act_dim)
-        self.q_optimizer = torch.optim.Adam(self.critic.parameters(), lr=lr, fused=True)
-        self.pi_optimizer = torch.optim.Adam(self.actor.parameters(), lr=lr, fused=True)
-        self.alpha_optimizer = None
-        if autotune_alpha:
-            self.alpha_optimizer = torch.optim.Adam([self.log_alpha], lr=lr, fused=True)
+        self.q_optimizer = kernels.adam(self.critic.parameters(), lr)
+        self.pi_optimizer = kernels.adam(self.actor.parameters(), lr)
+        self.alpha_optimizer = kernels.adam([self.log_alpha], lr) if autotune_alpha else None
 
     @property
     def alpha(self) -> Tensor:
         return self.log_alpha.detach().exp()
+
+    @torch.no_grad()
+    def soft_update(self) -> None:
+        """Polyak averaging of the target critics: φ̄ ← τ φ + (1 − τ) φ̄ (one fused call for all tensors)."""
+        kernels.lerp_(list(self.critic_target.parameters()), list(self.critic.parameters()), self.tau)
 
     def td_target(self, rew: Tensor, next_obs: Tensor, next_context: Tensor, terminated: Tensor) -> Tensor:
         """r + γ(1 − terminated)(min_i Q̄_i(s', a', c') − α log π(a'|s', c')), a' ~ π(·|s', c') (eq. 7).
@@ -174,8 +178,6 @@ class SAC(nn.Module):
             loss_alpha.backward()
             self.alpha_optimizer.step()
 
-        with torch.no_grad():  # Polyak averaging: φ̄ ← τ φ + (1 − τ) φ̄, one fused call for all tensors
-            torch._foreach_lerp_(self._target_params, self._params, self.tau)
-
+        self.soft_update()
         return {"loss_q": loss_q.detach(), "loss_pi": loss_pi.detach(), "alpha": self.alpha,
                 "q_mean": q_pi.detach().mean(), "entropy": -log_pi.detach().mean()}

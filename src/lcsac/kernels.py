@@ -1,0 +1,99 @@
+"""The private PyTorch kernels of the fast paths, detected once, each with a public fallback.
+
+`fused.py` and the encoder update use three things PyTorch does not promise to keep: the fused Adam
+kernel (`torch._fused_adam_`), the foreach ops (`torch._foreach_add_`, `torch._foreach_lerp_`) and the
+ReLU backward op (`aten.threshold_backward`). Everything else calls the functions below, which use the
+kernel when this PyTorch has it and otherwise public API with the same numbers (`torch.optim.Adam.step`,
+`Tensor.lerp_`, a mask product). `use_public()` forces the fallbacks (tests, or to rule the kernels out).
+"""
+
+from __future__ import annotations
+
+import contextlib
+from collections.abc import Iterator
+
+import torch
+from torch import Tensor
+
+
+def _fused_adam_on_cpu() -> bool:
+    """Whether `torch.optim.Adam(fused=True)` works on CPU tensors here (PyTorch >= 2.4)."""
+    try:
+        torch.optim.Adam([torch.zeros(1, requires_grad=True)], fused=True)
+    except (RuntimeError, TypeError, ValueError):
+        return False
+    return True
+
+
+FUSED_ADAM = hasattr(torch, "_fused_adam_") and hasattr(torch, "_foreach_add_")
+FOREACH_LERP = hasattr(torch, "_foreach_lerp_")
+RELU_BACKWARD = hasattr(torch.ops.aten, "threshold_backward")
+FUSED_ADAM_CPU = _fused_adam_on_cpu()
+
+_force_public = False
+
+
+@contextlib.contextmanager
+def use_public(enabled: bool = True) -> Iterator[None]:
+    """Within the block, every function here takes its public-API fallback."""
+    global _force_public
+    previous, _force_public = _force_public, enabled
+    try:
+        yield
+    finally:
+        _force_public = previous
+
+
+def available() -> dict[str, bool]:
+    """Which private kernels are in use (False: detected missing, or forced off by `use_public`)."""
+    on = not _force_public
+    return {"fused_adam": on and FUSED_ADAM, "foreach_lerp": on and FOREACH_LERP,
+            "relu_backward": on and RELU_BACKWARD}
+
+
+def adam(params, lr: float) -> torch.optim.Adam:
+    """Adam as every lcsac optimiser is built: fused where this PyTorch supports it on CPU."""
+    return torch.optim.Adam(params, lr=lr, fused=FUSED_ADAM_CPU)
+
+
+def relu_backward(grad: Tensor, out: Tensor) -> Tensor:
+    """grad · (out > 0): the gradient through a ReLU, from its output."""
+    if RELU_BACKWARD and not _force_public:
+        return torch.ops.aten.threshold_backward(grad, out, 0.0)
+    return grad * (out > 0)
+
+
+def lerp_(targets: list[Tensor], sources: list[Tensor], weight: float) -> None:
+    """targets ← targets + weight · (sources − targets), in place (Polyak averaging)."""
+    if FOREACH_LERP and not _force_public:
+        torch._foreach_lerp_(targets, sources, weight)
+        return
+    for target, source in zip(targets, sources, strict=True):
+        target.lerp_(source, weight)
+
+
+def adam_step(optimizer: torch.optim.Adam, grads: list[Tensor]) -> None:
+    """`optimizer.step()` with `grads` (in parameter order, one plain Adam group).
+
+    With the fused kernel the Python wrapping around it (hooks, regrouping by device) is skipped: it costs
+    as much as the kernel itself here. Otherwise, and for the first step (which creates the state), the
+    gradients are handed to the public `step()`; `.grad` is left as it was found (None).
+    """
+    (group,) = optimizer.param_groups
+    if group["amsgrad"] or group["weight_decay"] or group["maximize"]:
+        raise ValueError("adam_step runs plain Adam (no amsgrad, weight decay or maximize)")
+    params = group["params"]
+    states = [optimizer.state[p] for p in params]
+    if not group["fused"] or not FUSED_ADAM or _force_public or not states[0]:
+        for p, g in zip(params, grads, strict=True):
+            p.grad = g
+        optimizer.step()
+        for p in params:
+            p.grad = None
+        return
+    steps = [s["step"] for s in states]
+    torch._foreach_add_(steps, 1)
+    beta1, beta2 = group["betas"]
+    torch._fused_adam_(params, grads, [s["exp_avg"] for s in states], [s["exp_avg_sq"] for s in states], [],
+                       steps, amsgrad=False, lr=group["lr"], beta1=beta1, beta2=beta2, weight_decay=0.0,
+                       eps=group["eps"], maximize=False, grad_scale=None, found_inf=None)
