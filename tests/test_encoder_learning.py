@@ -39,11 +39,11 @@ def run(agent: Agent, updates: int) -> tuple[list[float], list[float]]:
 def test_encoder_and_W_learn_to_predict_the_next_transition():
     agent = predictable_agent()
     before = {k: v.clone() for k, v in agent.encoder.state_dict().items()}
-    W_before = agent.infonce.W.detach().clone()
+    W_before = agent.objective.W.detach().clone()
     losses, accs = run(agent, 150)
     for name, value in agent.encoder.state_dict().items():
         assert not torch.equal(value, before[name]), f"encoder weight {name} did not move"
-    assert not torch.equal(agent.infonce.W.detach(), W_before)
+    assert not torch.equal(agent.objective.W.detach(), W_before)
     assert np.mean(losses[-10:]) < np.mean(losses[:10]) - 1.0
     chance = 1 / 64
     assert np.mean(accs[-10:]) > 10 * chance
@@ -55,10 +55,10 @@ def test_every_option_trains():
                    dict(context_mode="episode", beta_critic=0.5, anchors="all"),
                    dict(encoder_precision="bfloat16", beta_critic=0.5)):
         agent = predictable_agent(**fields)
-        W_before = agent.infonce.W.detach().clone()
+        W_before = agent.objective.W.detach().clone()
         losses, _ = run(agent, 30)
         assert np.isfinite(losses).all(), fields
-        assert not torch.equal(agent.infonce.W.detach(), W_before), fields
+        assert not torch.equal(agent.objective.W.detach(), W_before), fields
         assert np.mean(losses[-5:]) < np.mean(losses[:5]), fields
 
 

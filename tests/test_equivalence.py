@@ -136,7 +136,7 @@ def test_encoder_update_matches_a_straightforward_reference():
     for t in range(600):
         agent.context_buffer.add(rng.standard_normal(2), rng.uniform(-1, 1, 2), -rng.random(), rng.standard_normal(2),
                                  False, t % 50 == 49)
-    encoder, W = copy.deepcopy(agent.encoder), copy.deepcopy(agent.infonce.W)
+    encoder, W = copy.deepcopy(agent.encoder), copy.deepcopy(agent.objective.W)
     opt = torch.optim.Adam([*encoder.parameters(), W], lr=1e-3, foreach=False)
     for _ in range(3):
         windows = agent.context_buffer.sample_windows(32, rng, 20)
@@ -154,7 +154,7 @@ def test_encoder_update_matches_a_straightforward_reference():
 
     for mine, ref in zip(agent.encoder.parameters(), encoder.parameters(), strict=True):
         torch.testing.assert_close(mine, ref, atol=1e-5, rtol=0)
-    torch.testing.assert_close(agent.infonce.W, W, atol=1e-5, rtol=0)
+    torch.testing.assert_close(agent.objective.W, W, atol=1e-5, rtol=0)
 
 
 def test_a_failing_compile_warns_once_and_gives_the_uncompiled_numbers(monkeypatch):

@@ -11,11 +11,10 @@ import numpy as np
 import torch
 from torch import Tensor
 
+from lcsac import objectives
 from lcsac.buffers import ContextBuffer, RLBuffer, WindowBatch
 from lcsac.config import Config
 from lcsac.context import ContextHistory
-from lcsac.contrastive import InfoNCE
-from lcsac.decoder import RewardDecoder
 from lcsac.encoder import ContextEncoder
 from lcsac.fused import FusedUpdate
 from lcsac.kernels import adam, adam_step
@@ -42,24 +41,28 @@ class Agent:
         self.rl_buffer = RLBuffer(cfg.buffer_size, self.obs_dim, self.act_dim, self.context_dim)
 
         self.encoder: ContextEncoder | None = None
-        self.infonce: InfoNCE | None = None
-        self.decoder: RewardDecoder | None = None
+        self.objective: objectives.EncoderObjective | None = None
         self.context_buffer: ContextBuffer | None = None
         if cfg.uses_context:
             transition_dim = self.obs_dim + self.act_dim + 1
             self.encoder = ContextEncoder(transition_dim, cfg.context_dim, cfg.encoder_hidden,
                                           probabilistic=cfg.context_type == "probabilistic",
                                           squash=cfg.context_squash == "tanh").to(self.device)
-            if cfg.encoder_objective == "infonce":
-                positive_dim = self.obs_dim + self.act_dim + 1 if cfg.positive == "sar" else self.obs_dim
-                self.infonce = InfoNCE(positive_dim, cfg.context_dim, cfg.horizon).to(self.device)
-                objective: torch.nn.Module = self.infonce
-            else:
-                self.decoder = RewardDecoder(cfg.context_dim, self.obs_dim, self.act_dim).to(self.device)
-                objective = self.decoder
+            objective = objectives.build(cfg, self.obs_dim, self.act_dim).to(self.device)
+            self.objective = objective
             self.encoder_parameters = [*self.encoder.parameters(), *objective.parameters()]
             self.encoder_optimizer = adam(self.encoder_parameters, cfg.encoder_lr)
             self.context_buffer = ContextBuffer(cfg.buffer_size, self.obs_dim, self.act_dim)
+
+    @property
+    def stat_columns(self) -> list[str]:
+        """The names of the statistics its updates return (train.csv's columns), in order."""
+        columns = list(SAC.STATS)
+        if self.objective is not None:
+            columns += self.objective.columns
+            columns += ["loss_kl"] if self.config.beta_kl > 0 else []
+            columns += ["loss_critic_encoder"] if self.config.beta_critic > 0 else []
+        return columns
 
     # ------------------------------------------------------------------ acting
     def history(self, training: bool) -> ContextHistory | None:
@@ -169,7 +172,7 @@ class Agent:
         assert encoder is not None and self.context_buffer is not None
         if windows is None:
             windows = self.context_buffer.sample_windows(cfg.context_batch_size, self.rng, cfg.window,
-                                                         self._ahead, cfg.context_mode)
+                                                         self.objective.ahead, cfg.context_mode)
         seq, valid = self._tensor(windows.seq), self._tensor(windows.valid)
         anchor = self._tensor(windows.anchor)
         n, length = seq.shape[0], cfg.window
@@ -189,19 +192,7 @@ class Agent:
         dist = encoder.heads(h_anchor)  # [N, J, d]
         context = dist.sample()
 
-        if self.infonce is not None:
-            # Positives: the transition k = 1..horizon steps after each anchor; negatives: the other windows'.
-            ahead = position[:, :, None] + torch.arange(1, cfg.horizon + 1, device=self.device)
-            positives = seq[rows[:, None, None], ahead]  # [N, J, K, |e|]
-            if cfg.positive == "s":
-                positives = positives[..., : self.obs_dim]
-            loss_infonce, accuracy = self.infonce(context, positives, valid[rows[:, None, None], ahead])
-            loss = loss_infonce
-            stats = {"loss_infonce": loss_infonce.detach(), "infonce_acc": accuracy.detach()}
-        else:  # rewards at every step of the segment (the window and `decode_horizon` steps on) from c_t
-            loss_reward, error = self.decoder(context[:, -1], seq, valid)
-            loss = loss_reward
-            stats = {"loss_reward": loss_reward.detach(), "reward_mae": error.detach()}
+        loss, stats = self.objective.loss(context, seq, valid, position)  # L_CP, or what replaces it
 
         if cfg.beta_critic > 0:  # L_critic with encoder contexts, so its gradient reaches ω
             c_t = context[:, -1] if cfg.anchors == "last" else context[rows, anchor]
@@ -223,12 +214,6 @@ class Agent:
         # Gradients for ω and W only (the critics are not trained here), straight into the Adam kernel.
         adam_step(self.encoder_optimizer, torch.autograd.grad(loss, self.encoder_parameters))
         return stats
-
-    @property
-    def _ahead(self) -> int:
-        """Steps after each window that an encoder update needs (its positives or decoded rewards)."""
-        cfg = self.config
-        return cfg.horizon if cfg.encoder_objective == "infonce" else max(cfg.decode_horizon, 1)
 
     def _recurrent(self, seq: Tensor) -> Tensor:
         """The encoder's LSTM outputs for the update, in float32 (heads, InfoNCE and the critic term run in
@@ -254,7 +239,7 @@ class Agent:
             parts["alpha_optimizer"] = self.sac.alpha_optimizer
         if self.encoder is not None:
             parts.update(encoder=self.encoder, encoder_optimizer=self.encoder_optimizer)
-            parts.update({"infonce": self.infonce} if self.infonce is not None else {"decoder": self.decoder})
+            parts[self.objective.state_key] = self.objective
         return parts
 
     def state_dict(self) -> dict:

@@ -13,12 +13,29 @@ from torch import Tensor, nn
 
 
 class InfoNCE(nn.Module):
-    """Holds W_k ∈ R^{|e|×d} for k = 1..horizon as a registered parameter (it moves with `.to`)."""
+    """Holds W_k ∈ R^{|e|×d} for k = 1..horizon as a registered parameter (it moves with `.to`).
+
+    An encoder objective (`lcsac.objectives`): `encoder_objective=infonce`.
+    """
+
+    state_key = "infonce"  # its name in checkpoints
+    columns = ("loss_infonce", "infonce_acc")
 
     def __init__(self, positive_dim: int, context_dim: int, horizon: int = 1) -> None:
         super().__init__()
         self.W = nn.Parameter(torch.empty(horizon, positive_dim, context_dim))
         nn.init.normal_(self.W, std=(positive_dim * context_dim) ** -0.5)
+        self.ahead = horizon  # steps after each anchor it reads
+
+    def loss(self, context: Tensor, segment: Tensor, valid: Tensor, position: Tensor
+             ) -> tuple[Tensor, dict[str, Tensor]]:
+        """The objective interface: the positives are the `horizon` transitions after each anchor of the
+        segment (their first `positive_dim` entries: (s, a, r) or s), the negatives the other windows'."""
+        rows = torch.arange(segment.shape[0], device=segment.device)[:, None, None]
+        ahead = position[:, :, None] + torch.arange(1, self.ahead + 1, device=segment.device)
+        positives = segment[rows, ahead][..., : self.W.shape[1]]  # [N, J, K, |e|]
+        loss, accuracy = self(context, positives, valid[rows, ahead])
+        return loss, {"loss_infonce": loss.detach(), "infonce_acc": accuracy.detach()}
 
     def forward(self, context: Tensor, positives: Tensor, valid: Tensor | None = None
                 ) -> tuple[Tensor, Tensor]:

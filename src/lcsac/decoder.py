@@ -18,13 +18,25 @@ from torch import Tensor, nn
 
 
 class RewardDecoder(nn.Module):
-    """D(c, s, a) -> r̂, an MLP with ReLU hidden layers."""
+    """D(c, s, a) -> r̂, an MLP with ReLU hidden layers; an encoder objective (`lcsac.objectives`):
+    `encoder_objective=reward`."""
 
-    def __init__(self, context_dim: int, obs_dim: int, act_dim: int, hidden: int = 64) -> None:
+    state_key = "decoder"  # its name in checkpoints
+    columns = ("loss_reward", "reward_mae")
+
+    def __init__(self, context_dim: int, obs_dim: int, act_dim: int, hidden: int = 64,
+                 decode_horizon: int = 1) -> None:
         super().__init__()
         self.obs_dim, self.act_dim = obs_dim, act_dim
+        self.ahead = max(decode_horizon, 1)  # steps after each window it reads
         self.net = nn.Sequential(nn.Linear(context_dim + obs_dim + act_dim, hidden), nn.ReLU(),
                                  nn.Linear(hidden, hidden), nn.ReLU(), nn.Linear(hidden, 1))
+
+    def loss(self, context: Tensor, segment: Tensor, valid: Tensor, position: Tensor
+             ) -> tuple[Tensor, dict[str, Tensor]]:
+        """The objective interface: every reward of the segment from the window's (last) context."""
+        loss, error = self(context[:, -1], segment, valid)
+        return loss, {"loss_reward": loss.detach(), "reward_mae": error.detach()}
 
     def forward(self, context: Tensor, transitions: Tensor, valid: Tensor) -> tuple[Tensor, Tensor]:
         """Loss and the mean absolute error of the decoded rewards.

@@ -109,6 +109,8 @@ class Actor(nn.Module):
 class SAC(nn.Module):
     """Actor, twin critics with Polyak-averaged targets, α fixed or tuned; `update` is one gradient step."""
 
+    STATS = ("loss_q", "loss_pi", "alpha", "q_mean", "entropy")  # what `update` returns, in order
+
     def __init__(self, obs_dim: int, act_dim: int, context_dim: int, act_low, act_high, *,
                  hidden_sizes: list[int], lr: float, gamma: float, tau: float, alpha: float,
                  autotune_alpha: bool) -> None:

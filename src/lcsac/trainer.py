@@ -239,13 +239,8 @@ class LCSAC:
     def _start_logging(self, out: Path) -> RunLogger:
         out.mkdir(parents=True, exist_ok=True)
         self.config.to_yaml(out / "config.yaml")
-        columns = ["loss_q", "loss_pi", "alpha", "q_mean", "entropy"]
-        if self.agent.encoder is not None:
-            columns += (["loss_infonce", "infonce_acc"] if self.config.encoder_objective == "infonce"
-                        else ["loss_reward", "reward_mae"])
-            columns += ["loss_kl"] if self.config.beta_kl > 0 else []
-            columns += ["loss_critic_encoder"] if self.config.beta_critic > 0 else []
-        return RunLogger(out, [*columns, "episode_return", "steps_per_s"], keep_rows=self._log_rows)
+        columns = [*self.agent.stat_columns, "episode_return", "steps_per_s"]
+        return RunLogger(out, columns, keep_rows=self._log_rows)
 
     # ------------------------------------------------------------------ checkpoints
     def _save_run(self, directory: Path, logger: RunLogger | None) -> None:
