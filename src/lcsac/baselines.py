@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from lcsac import checkpoint, envs
+from lcsac import checkpoint, envs, run_files
 from lcsac.config import SB3_ALGOS, Config, ConfigError
 from lcsac.evaluation import evaluate
 from lcsac.logger import RunLogger
@@ -79,7 +79,7 @@ class Baseline:
         if out is not None:
             out = Path(out)
             out.mkdir(parents=True, exist_ok=True)
-            cfg.to_yaml(out / "config.yaml")
+            cfg.to_yaml(out / run_files.CONFIG)
             logger = RunLogger(out, ["steps_per_s"])
         start = time.perf_counter()
 
@@ -99,7 +99,7 @@ class Baseline:
                 logger.train_row(self.step, {"steps_per_s": self.step / (time.perf_counter() - start)})
         if logger:
             weights = {k: v.detach().cpu() for k, v in self.model.policy.state_dict().items()}
-            checkpoint.save(out / "checkpoint", {"policy": weights},  # the same atomic, pickle-free format
+            checkpoint.save(out / run_files.CHECKPOINT, {"policy": weights},  # the same atomic, pickle-free format
                             {"step": self.step, "complete": True, "config": cfg.to_dict(), "baseline": cfg.algo})
             logger.close()
         return self.eval_history

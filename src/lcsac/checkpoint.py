@@ -18,6 +18,8 @@ from typing import Any
 import numpy as np
 import torch
 
+from lcsac.run_files import AGENT, BUFFERS, META, OLD, TMP
+
 FORMAT_VERSION = 2
 
 
@@ -34,14 +36,14 @@ def _fsync_write(path: Path, write) -> None:
 
 def save(directory: Path, state: dict, meta: dict, arrays: dict[str, np.ndarray] | None = None) -> None:
     """Write a complete checkpoint to `directory`, atomically replacing any previous one."""
-    tmp, old = directory.with_name(directory.name + ".tmp"), directory.with_name(directory.name + ".old")
+    tmp, old = directory.with_name(directory.name + TMP), directory.with_name(directory.name + OLD)
     shutil.rmtree(tmp, ignore_errors=True)
     tmp.mkdir(parents=True)
-    _fsync_write(tmp / "agent.pt", lambda h: torch.save(state, h))
+    _fsync_write(tmp / AGENT, lambda h: torch.save(state, h))
     if arrays is not None:
-        _fsync_write(tmp / "buffers.npz", lambda h: np.savez(h, **arrays))
+        _fsync_write(tmp / BUFFERS, lambda h: np.savez(h, **arrays))
     meta = {"format_version": FORMAT_VERSION, **meta}
-    _fsync_write(tmp / "meta.json", lambda h: h.write(json.dumps(meta).encode()))
+    _fsync_write(tmp / META, lambda h: h.write(json.dumps(meta).encode()))
     _fsync_dir(tmp)
     if directory.exists():
         shutil.rmtree(old, ignore_errors=True)
@@ -61,8 +63,8 @@ def _fsync_dir(path: Path) -> None:
 
 def find(directory: Path) -> Path | None:
     """The complete checkpoint at `directory`, or the previous one if a save was cut short."""
-    for candidate in (directory, directory.with_name(directory.name + ".old")):
-        if (candidate / "meta.json").exists():
+    for candidate in (directory, directory.with_name(directory.name + OLD)):
+        if (candidate / META).exists():
             return candidate
     return None
 
@@ -74,26 +76,26 @@ def load(directory: Path, device: str = "cpu", with_arrays: bool = True
     if found is None:
         raise CheckpointError(f"{directory}: no checkpoint there")
     try:
-        meta = json.loads((found / "meta.json").read_text())
+        meta = json.loads((found / META).read_text())
     except (UnicodeDecodeError, json.JSONDecodeError):
-        raise CheckpointError(f"{found / 'meta.json'}: not a JSON checkpoint description; refused") from None
+        raise CheckpointError(f"{found / META}: not a JSON checkpoint description; refused") from None
     if not isinstance(meta, dict) or meta.get("format_version") != FORMAT_VERSION:
         version = meta.get("format_version") if isinstance(meta, dict) else None
         raise CheckpointError(f"{found}: checkpoint format {version} (written by lcsac "
                               f"{meta.get('lcsac_version') if isinstance(meta, dict) else '?'}) is not "
                               f"format {FORMAT_VERSION}, the one this lcsac reads")
     try:
-        state = torch.load(found / "agent.pt", map_location=device, weights_only=True)
+        state = torch.load(found / AGENT, map_location=device, weights_only=True)
     except Exception as e:  # UnpicklingError for anything but tensors and plain containers
-        raise CheckpointError(f"{found / 'agent.pt'}: refused to load ({type(e).__name__}): "
+        raise CheckpointError(f"{found / AGENT}: refused to load ({type(e).__name__}): "
                               "not a plain tensor checkpoint") from None
     arrays = None
-    if with_arrays and (found / "buffers.npz").exists():
+    if with_arrays and (found / BUFFERS).exists():
         try:
-            with np.load(found / "buffers.npz", allow_pickle=False) as npz:
+            with np.load(found / BUFFERS, allow_pickle=False) as npz:
                 arrays = {key: npz[key] for key in npz.files}
         except Exception as e:  # ValueError for pickled object arrays or a pickle in disguise
-            raise CheckpointError(f"{found / 'buffers.npz'}: refused to load ({type(e).__name__}): "
+            raise CheckpointError(f"{found / BUFFERS}: refused to load ({type(e).__name__}): "
                                   "not a plain array file") from None
     return state, meta, arrays
 

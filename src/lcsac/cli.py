@@ -12,6 +12,7 @@ import shutil
 import sys
 from pathlib import Path
 
+from lcsac import run_files
 from lcsac.baselines import make_trainer
 from lcsac.checkpoint import CheckpointError
 from lcsac.config import SB3_ALGOS, Config, ConfigError, describe_fields
@@ -96,7 +97,6 @@ def config_from_args(args: argparse.Namespace) -> Config:
     return Config.from_dict(values, base=config)
 
 
-RUN_FILES = ("config.yaml", "eval.csv", "train.csv", "tb", "checkpoint", "checkpoint.old", "checkpoint.tmp")
 
 
 def _train(args: argparse.Namespace) -> int:
@@ -131,7 +131,7 @@ def _prepare_out(out: Path, force: bool, checkpoint_bytes: int) -> None:
     """Refuse to overwrite a run without --force; report an unwritable or full location now."""
     if out.exists() and not out.is_dir():
         raise ConfigError(f"--out {out}: exists and is not a directory")
-    if (out / "config.yaml").exists() and not force:
+    if (out / run_files.CONFIG).exists() and not force:
         raise ConfigError(f"--out {out}: a run is already there; use --resume {out} to continue it "
                           "or --force to overwrite it")
     try:
@@ -146,7 +146,7 @@ def _prepare_out(out: Path, force: bool, checkpoint_bytes: int) -> None:
         raise ConfigError(f"--out {out}: {free / 2**20:.0f} MiB free, checkpoints need about "
                           f"{2 * checkpoint_bytes / 2**20:.0f} MiB (or --set save_buffers=false)")
     if force:
-        for name in RUN_FILES:
+        for name in run_files.RUN_FILES:
             path = out / name
             shutil.rmtree(path) if path.is_dir() else path.unlink(missing_ok=True)
 

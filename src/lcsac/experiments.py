@@ -97,12 +97,12 @@ def expand(spec: dict, scale: float = 1.0) -> list[Run]:
 
 def status(run_dir: Path) -> str:
     """'complete', 'partial' (a checkpoint to resume from) or 'new'."""
-    from lcsac import checkpoint
+    from lcsac import checkpoint, run_files
 
-    found = checkpoint.find(run_dir / "checkpoint")
+    found = checkpoint.find(run_dir / run_files.CHECKPOINT)
     if found is None:
         return "new"
-    meta = json.loads((found / "meta.json").read_text())
+    meta = json.loads((found / run_files.META).read_text())
     return "complete" if meta.get("complete") else "partial"
 
 

@@ -6,6 +6,8 @@ import csv
 import os
 from pathlib import Path
 
+from lcsac.run_files import EVAL, TENSORBOARD, TRAIN
+
 EVAL_COLUMNS = ["step", "return_mean", "return_std", "success_mean", "probe_r2", "wall_s"]
 
 
@@ -21,10 +23,10 @@ class RunLogger:
 
         self.train_columns = ["step", *train_columns]
         keep_eval, keep_train = keep_rows if keep_rows is not None else (None, None)
-        self._eval = self._open(out / "eval.csv", EVAL_COLUMNS, keep_eval)
-        self._train = self._open(out / "train.csv", self.train_columns, keep_train)
+        self._eval = self._open(out / EVAL, EVAL_COLUMNS, keep_eval)
+        self._train = self._open(out / TRAIN, self.train_columns, keep_train)
         self.rows = list(keep_rows) if keep_rows is not None else [0, 0]
-        self.tb = SummaryWriter(logdir=str(out / "tb"))
+        self.tb = SummaryWriter(logdir=str(out / TENSORBOARD))
 
     @staticmethod
     def _open(path: Path, columns: list[str], keep: int | None):

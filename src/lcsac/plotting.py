@@ -13,6 +13,8 @@ from pathlib import Path
 
 import numpy as np
 
+from lcsac import run_files
+
 METRICS = {"return": "return_mean", "success": "success_mean"}
 
 
@@ -42,7 +44,7 @@ def collect(results: Path, metric: str = "return") -> dict[str, dict[str, Curve]
     column = METRICS[metric]
     grouped: dict[tuple[str, str], list[tuple[np.ndarray, np.ndarray]]] = {}
     extras: dict[tuple[str, str], tuple[list[float], list[float]]] = {}
-    for path in sorted(results.glob("*/*/seed*/eval.csv")):
+    for path in sorted(results.glob(f"*/*/seed*/{run_files.EVAL}")):
         env, variant = path.parts[-4], path.parts[-3]
         steps, values = read_eval(path, column)
         if len(steps):

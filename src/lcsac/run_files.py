@@ -1,0 +1,19 @@
+"""The names of a run directory's files, defined once (trainer, logger, checkpoint, CLI, grids, plots).
+
+    config.yaml   the resolved Config            eval.csv, train.csv   the logs, one row per evaluation / log_every
+    tb/           TensorBoard event files        checkpoint/           agent.pt, buffers.npz, meta.json
+"""
+
+CONFIG = "config.yaml"
+EVAL = "eval.csv"
+TRAIN = "train.csv"
+TENSORBOARD = "tb"
+CHECKPOINT = "checkpoint"
+TMP, OLD = ".tmp", ".old"  # a checkpoint being written, and the previous one until the swap is done
+
+# Inside a checkpoint directory.
+AGENT = "agent.pt"
+BUFFERS = "buffers.npz"
+META = "meta.json"
+
+RUN_FILES = (CONFIG, EVAL, TRAIN, TENSORBOARD, CHECKPOINT, CHECKPOINT + OLD, CHECKPOINT + TMP)
