@@ -1,10 +1,11 @@
+import dataclasses
 import math
 
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from lcsac.config import Config, ConfigError
+from lcsac.config import SECTIONS, Config, ConfigError, check_annotations, describe_fields, sections
 
 
 def test_sac_defaults_are_the_papers_and_the_preset_gives_the_rest():
@@ -71,3 +72,28 @@ def test_valid_configs_round_trip_through_yaml(tmp_path_factory, values):
 def test_invalid_values_are_rejected_with_the_field_name(key, value):
     with pytest.raises(ConfigError, match=key):
         Config.from_dict({key: value})
+
+
+def test_a_field_annotation_without_a_validator_fails_at_definition():
+    @dataclasses.dataclass
+    class Extended:
+        steps: int = 1
+        weights: dict = dataclasses.field(default_factory=dict)
+
+    with pytest.raises(TypeError, match="weights: dict"):
+        check_annotations(Extended)
+    check_annotations(Config)  # every field of Config has one
+
+
+def test_help_groups_every_field_once_under_its_section():
+    grouped = sections()
+    assert list(grouped) == [title for title, _ in SECTIONS]
+    names = [f.name for group in grouped.values() for f in group]
+    assert names == [f.name for f in dataclasses.fields(Config)]  # each field once, in order
+    assert {f.name for f in grouped["schedule (Algorithm 1)"]} == {
+        "update_start", "rl_update_every", "rl_updates_per_step", "context_warmup_updates",
+        "context_update_every", "context_updates_per_step"}
+    text = describe_fields()
+    positions = [text.index(f"\n {title}:") for title, _ in SECTIONS]
+    assert positions == sorted(positions)
+    assert positions[1] < text.index("  batch_size = ") < positions[2]

@@ -9,6 +9,7 @@ from __future__ import annotations
 import dataclasses
 import difflib
 import re
+from collections.abc import Callable
 from dataclasses import dataclass, field, fields
 from pathlib import Path
 from typing import Any
@@ -77,15 +78,12 @@ class Config:
                                "episode start (the raw-history baseline; 0: off)", low=0)
     buffer_size: int = _opt(1_000_000, "capacity (transitions) of each replay buffer, D_c and D_rl (rlbs)",
                             low=1)
-    update_start: int = _opt(2000, "random actions and no updates for this many steps", low=0)
-    rl_update_every: int = _opt(50, "N_rl: run SAC updates every this many env steps", low=1)
-    rl_updates_per_step: float = _opt(1.0, "SAC updates per env step in each burst", low=0, low_open=True)
     sac_update: str = _opt("fused", "fused: hand-written gradients (same numbers, faster); autograd: the "
                            "readable reference", choices=("fused", "autograd"))
     compile: bool = _opt(False, "torch.compile the fused SAC update: about 20% faster on CPU, about 5 s to "
                          "compile, needs a C++ compiler (without one: a warning, then uncompiled)")
 
-    # --- context encoder and contrastive loss (paper eqs. 4-5) ---
+    # --- context encoder and its objective (paper eqs. 4-5) ---
     context_dim: int = _opt(5, "d: context vector size", low=1)
     context_type: str = _opt("deterministic", "deterministic (mu) or probabilistic (mu, log_std)",
                              choices=("deterministic", "probabilistic"))
@@ -120,13 +118,18 @@ class Config:
                                   "acting and the SAC contexts stay float32",
                                   choices=("float32", "bfloat16"))
     context_batch_size: int = _opt(128, "N: windows per encoder update (InfoNCE batch)", low=2)
+
+    # --- schedule (Algorithm 1) ---
+    update_start: int = _opt(2000, "random actions and no updates for this many steps", low=0)
+    rl_update_every: int = _opt(50, "N_rl: run SAC updates every this many env steps", low=1)
+    rl_updates_per_step: float = _opt(1.0, "SAC updates per env step in each burst", low=0, low_open=True)
     context_warmup_updates: int = _opt(2000, "encoder updates run once at update_start, before the first SAC "
                                        "update, so SAC starts from a context that already carries the task", low=0)
     context_update_every: int = _opt(5000, "N_c: run encoder updates every this many env steps", low=1)
     context_updates_per_step: float = _opt(0.1, "encoder updates per env step in each burst",
                                            low=0, low_open=True)
 
-    # --- evaluation and logging ---
+    # --- evaluation, logs and checkpoints ---
     eval_every: int = _opt(10_000, "evaluate every this many env steps", low=1)
     eval_episodes: int = _opt(10, "episodes per evaluation (deterministic action, c = mu)", low=1)
     max_episode_steps: int = _opt(0, "truncate episodes after this many steps (0: the env's own limit)",
@@ -226,6 +229,23 @@ class Config:
         return key.strip(), parsed
 
 
+# `lcsac train --help` groups the fields: each section starts at its first field (fields are in section order).
+SECTIONS = (("run", "preset"), ("SAC (paper eqs. 6-8)", "batch_size"),
+            ("context encoder and its objective (paper eqs. 4-5)", "context_dim"),
+            ("schedule (Algorithm 1)", "update_start"), ("evaluation, logs and checkpoints", "eval_every"))
+
+
+def sections() -> dict[str, list[dataclasses.Field]]:
+    """section title -> its fields, in order."""
+    starts = dict((first, title) for title, first in SECTIONS)
+    grouped: dict[str, list[dataclasses.Field]] = {}
+    title = SECTIONS[0][0]
+    for f in fields(Config):
+        title = starts.get(f.name, title)
+        grouped.setdefault(title, []).append(f)
+    return grouped
+
+
 def defaults() -> dict[str, Any]:
     """Every field's lcsac default."""
     return {f.name: f.default if f.default is not dataclasses.MISSING else f.default_factory() for f in fields(Config)}
@@ -260,17 +280,44 @@ def describe_fields() -> str:
     differs, it is given with the measured reason for the departure."""
     lines = []
     differ, default_of = paper_differences(), defaults()
-    for f in fields(Config):
-        default = default_of[f.name]
-        allowed = f" {{{'|'.join(f.metadata['choices'])}}}" if f.metadata["choices"] else ""
-        lines.append(f"  {f.name}{allowed} = {default!r}\n      {f.metadata['help']}")
-        if f.name in differ:
-            lines.append(f"      paper: {differ[f.name][1]!r} ({DEPARTURES.get(f.name, 'see README')})")
+    for title, section in sections().items():
+        lines.append(f"\n {title}:")
+        for f in section:
+            allowed = f" {{{'|'.join(f.metadata['choices'])}}}" if f.metadata["choices"] else ""
+            lines.append(f"  {f.name}{allowed} = {default_of[f.name]!r}\n      {f.metadata['help']}")
+            if f.name in differ:
+                lines.append(f"      paper: {differ[f.name][1]!r} ({DEPARTURES.get(f.name, 'see README')})")
     return "\n".join(lines)
 
 
-def _type_name(f: dataclasses.Field) -> str:
-    return {"list": "list of positive ints"}.get(str(f.type), str(f.type))
+def _is_int(value: Any) -> bool:
+    return isinstance(value, int) and not isinstance(value, bool)
+
+
+# The annotations a field may have: annotation -> (what the error message calls it, the type check).
+FIELD_TYPES: dict[str, tuple[str, Callable[[Any], bool]]] = {
+    "bool": ("bool", lambda v: isinstance(v, bool)),
+    "int": ("int", _is_int),
+    "float": ("float", lambda v: _is_int(v) or isinstance(v, float)),
+    "str": ("str", lambda v: isinstance(v, str)),
+    "list": ("list of positive ints", lambda v: isinstance(v, list) and len(v) > 0
+             and all(_is_int(x) and x > 0 for x in v)),
+}
+
+
+def _annotation(f: dataclasses.Field) -> str:
+    return f.type if isinstance(f.type, str) else getattr(f.type, "__name__", str(f.type))
+
+
+def check_annotations(cls: type) -> None:
+    """Every field of dataclass `cls` has an annotation the validators know (else TypeError, at import)."""
+    unknown = [f"{f.name}: {_annotation(f)}" for f in fields(cls) if _annotation(f) not in FIELD_TYPES]
+    if unknown:
+        raise TypeError(f"{cls.__name__}: no validator for the annotation of {', '.join(unknown)}; "
+                        f"known: {', '.join(FIELD_TYPES)}")
+
+
+check_annotations(Config)
 
 
 def _coerce(f: dataclasses.Field, raw: Any) -> Any:
@@ -292,20 +339,10 @@ def _coerce(f: dataclasses.Field, raw: Any) -> Any:
 
 def _check_field(f: dataclasses.Field, value: Any) -> str | None:
     """None if `value` is allowed for field `f`, else a message naming the key and what is allowed."""
-    name, meta, kind = f.name, f.metadata, str(f.type)
-    if kind == "bool":
-        ok = isinstance(value, bool)
-    elif kind == "int":
-        ok = isinstance(value, int) and not isinstance(value, bool)
-    elif kind == "float":
-        ok = isinstance(value, (int, float)) and not isinstance(value, bool)
-    elif kind == "str":
-        ok = isinstance(value, str)
-    else:  # list of positive ints
-        ok = (isinstance(value, list) and len(value) > 0
-              and all(isinstance(v, int) and not isinstance(v, bool) and v > 0 for v in value))
-    if not ok:
-        return f"{name}={value!r}: expected {_type_name(f)}"
+    name, meta, kind = f.name, f.metadata, _annotation(f)
+    type_name, has_type = FIELD_TYPES[kind]
+    if not has_type(value):
+        return f"{name}={value!r}: expected {type_name}"
     if kind in ("int", "float"):
         low, high = meta["low"], meta["high"]
         if value != value or value in (float("inf"), float("-inf")):
