@@ -1,0 +1,67 @@
+"""Milliseconds per SAC update: the fused path with PyTorch's private kernels, the same with the public
+fallbacks (`lcsac.kernels.use_public`), and the readable autograd `SAC.update`, side by side.
+
+    python benchmarks/sac_update.py [--threads T] [--batch B] [--rounds R]
+
+HalfCheetah sizes (|s| = 17, |a| = 6, no context), MLPs 2x256, one fixed batch; the three alternate within
+each round and the best round of each is reported, with its ratio to the fused path.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+import numpy as np
+import torch
+
+from lcsac import kernels
+from lcsac.fused import FusedUpdate
+from lcsac.sac import SAC, Batch
+
+
+def make_sac() -> SAC:
+    torch.manual_seed(0)
+    return SAC(17, 6, 0, -np.ones(6), np.ones(6), hidden_sizes=[256, 256], lr=3e-4, gamma=0.99, tau=0.005,
+               alpha=0.2, autotune_alpha=False)
+
+
+def time_updates(update, batch: Batch, steps: int, public: bool = False) -> float:
+    with kernels.use_public(public):
+        for _ in range(10):
+            update(batch)
+        began = time.perf_counter()
+        for _ in range(steps):
+            update(batch)
+        return (time.perf_counter() - began) / steps * 1e3
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--threads", type=int, default=2)
+    parser.add_argument("--batch", type=int, default=256)
+    parser.add_argument("--rounds", type=int, default=5)
+    parser.add_argument("--steps", type=int, default=200, help="updates per timing")
+    args = parser.parse_args()
+    torch.set_num_threads(args.threads)
+    g = torch.Generator().manual_seed(0)
+    n = args.batch
+    batch = Batch(torch.zeros(n, 0), torch.randn(n, 17, generator=g), torch.rand(n, 6, generator=g) * 2 - 1,
+                  torch.randn(n, generator=g), torch.zeros(n, 0), torch.randn(n, 17, generator=g), torch.zeros(n))
+    fused_sac, public_sac, autograd_sac = make_sac(), make_sac(), make_sac()
+    runs = {"fused (private kernels)": (FusedUpdate(fused_sac), False),
+            "fused (public fallbacks)": (FusedUpdate(public_sac), True),
+            "autograd SAC.update": (autograd_sac.update, False)}
+    best = {name: float("inf") for name in runs}
+    for _ in range(args.rounds):
+        for name, (update, public) in runs.items():
+            best[name] = min(best[name], time_updates(update, batch, args.steps, public))
+    print(f"SAC update, batch {n}, 2x256, {args.threads} threads, best of {args.rounds} x {args.steps}; "
+          f"kernels found: {kernels.available()}")
+    base = best["fused (private kernels)"]
+    for name, ms in best.items():
+        print(f"  {name:26} {ms:7.3f} ms   {ms / base:5.2f}x")
+
+
+if __name__ == "__main__":
+    main()
