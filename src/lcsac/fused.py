@@ -28,7 +28,7 @@ import warnings
 import torch
 from torch import Tensor
 
-from lcsac.kernels import adam_step, relu_backward
+from lcsac.kernels import adam_step, is_plain_adam, relu_backward
 from lcsac.sac import LOG_STD_MAX, LOG_STD_MIN, SAC, Actor, Batch, EnsembleLinear, TwinCritic
 
 
@@ -228,8 +228,7 @@ def _layout_problem(sac: SAC) -> str | None:
         return "the critics' layers are not EnsembleLinear"
     for name in ("q_optimizer", "pi_optimizer", "alpha_optimizer"):
         opt = getattr(sac, name)
-        if opt is not None and (type(opt) is not torch.optim.Adam or len(opt.param_groups) != 1
-                                or any(opt.param_groups[0][k] for k in ("amsgrad", "weight_decay", "maximize"))):
+        if opt is not None and not is_plain_adam(opt):
             return f"{name} is not plain one-group Adam"
     for opt, module in ((sac.q_optimizer, sac.critic), (sac.pi_optimizer, sac.actor)):
         if [id(p) for p in opt.param_groups[0]["params"]] != [id(p) for p in module.parameters()]:

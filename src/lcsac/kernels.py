@@ -51,6 +51,12 @@ def available() -> dict[str, bool]:
             "relu_backward": on and RELU_BACKWARD}
 
 
+def is_plain_adam(optimizer: torch.optim.Optimizer) -> bool:
+    """One-group Adam without amsgrad, weight decay or maximize: what `adam_step` can run."""
+    return (type(optimizer) is torch.optim.Adam and len(optimizer.param_groups) == 1
+            and not any(optimizer.param_groups[0][k] for k in ("amsgrad", "weight_decay", "maximize")))
+
+
 def adam(params, lr: float) -> torch.optim.Adam:
     """Adam as every lcsac optimiser is built: fused where this PyTorch supports it on CPU."""
     return torch.optim.Adam(params, lr=lr, fused=FUSED_ADAM_CPU)
@@ -79,9 +85,9 @@ def adam_step(optimizer: torch.optim.Adam, grads: list[Tensor]) -> None:
     as much as the kernel itself here. Otherwise, and for the first step (which creates the state), the
     gradients are handed to the public `step()`; `.grad` is left as it was found (None).
     """
+    if not is_plain_adam(optimizer):
+        raise ValueError("adam_step runs plain one-group Adam (no amsgrad, weight decay or maximize)")
     (group,) = optimizer.param_groups
-    if group["amsgrad"] or group["weight_decay"] or group["maximize"]:
-        raise ValueError("adam_step runs plain Adam (no amsgrad, weight decay or maximize)")
     params = group["params"]
     states = [optimizer.state[p] for p in params]
     if not group["fused"] or not FUSED_ADAM or _force_public or not states[0]:

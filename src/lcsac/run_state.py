@@ -38,10 +38,14 @@ class RunState:
     needs_reset: bool = field(default=True, metadata=_TRANSIENT)  # the episode has ended
     episode_return: float = field(default=0.0, metadata=_TRANSIENT)  # of the episode under way
 
+    @classmethod
+    def json_fields(cls) -> list[str]:
+        """The fields meta.json holds: all but the transient ones and `stats` (saved with the tensors)."""
+        return [f.name for f in dataclasses.fields(cls) if f.metadata.get("saved", True) and f.name != "stats"]
+
     def saved_fields(self) -> dict:
-        """The JSON part of a checkpoint (`stats` is saved with the tensors)."""
-        return {f.name: getattr(self, f.name) for f in dataclasses.fields(self)
-                if f.metadata.get("saved", True) and f.name != "stats"}
+        """The JSON part of a checkpoint."""
+        return {name: getattr(self, name) for name in self.json_fields()}
 
 
 def save_run(directory: Path, run: RunState, agent: Agent, config: Config,
@@ -78,7 +82,6 @@ def restore_run(state: dict, meta: dict, arrays: dict[str, np.ndarray] | None, a
         agent.rl_buffer.load_state_dict({k[3:]: v for k, v in arrays.items() if k.startswith("rl/")})
         if agent.context_buffer is not None:
             agent.context_buffer.load_state_dict({k[3:]: v for k, v in arrays.items() if k.startswith("dc/")})
-    saved = {f.name for f in dataclasses.fields(RunState) if f.metadata.get("saved", True)} - {"stats"}
-    run = RunState(**{name: meta[name] for name in saved})
+    run = RunState(**{name: meta[name] for name in RunState.json_fields()})
     run.stats = {key: [values] for key, values in state["stats"].items()}
     return run
