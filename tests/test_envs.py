@@ -1,6 +1,7 @@
 """Environments: one factory, every family, hidden goals, changing physics, clear errors."""
 
 import json
+import re
 import subprocess
 import sys
 
@@ -56,6 +57,25 @@ def test_metaworld_push_10_hides_the_goal_and_cycles_through_10_tasks(push10):
     assert len(goals) == 10
     obs, rew, terminated, truncated, info = push10.step(push10.action_space.sample())
     assert "success" in info and not obs[-3:].any()
+
+
+def _starts(env, resets: int = 40) -> dict[int, tuple]:
+    """task index -> (object start in the observation, goal), over `resets` resets."""
+    out = {}
+    for seed in range(resets):
+        obs, info = env.reset(seed=seed)
+        out[info["task"]] = (tuple(np.round(obs[4:7], 6)), tuple(np.round(info["hidden_task"], 6)))
+    return out
+
+
+def test_object_fixed_leaves_only_the_hidden_goal_to_tell_tasks_apart(push10):
+    own, fixed = _starts(push10), _starts(envs.make("metaworld/push-v3-10?object=fixed"))
+    assert len(own) == len(fixed) == 10
+    assert len({o for o, _ in own.values()}) == 10  # by default each task's visible object start names it
+    assert len({o for o, _ in fixed.values()}) == 1  # fixed: one start for all
+    assert {k: g for k, (_, g) in fixed.items()} == {k: g for k, (_, g) in own.items()}  # the same goals
+    common = np.mean([o for o, _ in own.values()], axis=0)
+    np.testing.assert_allclose(next(iter(fixed.values()))[0][:2], common[:2], atol=1e-5)
 
 
 def test_metaworld_episodes_truncate_at_max_episode_steps_and_never_go_past(push10):
@@ -155,6 +175,8 @@ def test_cheetah_targets_change_the_reward():
 @pytest.mark.parametrize("env_id, expected", [
     ("metaworld/pushh-v3-10", "v3 tasks: assembly"),
     ("metaworld/push-v3-0", "N='0'"),
+    ("metaworld/reach-v3-3?object=moving", "object='moving': allowed values are task, fixed"),
+    ("metaworld/door-open-v3-3?object=fixed", "door-open's tasks are not (object xyz, goal xyz)"),
     ("mujoco/Foo-v5", "available: Hopper-v5"),
     ("nonstationary/HalfCheetah-v5?params=size", "choose from mass, damping, friction, gravity"),
     ("nonstationary/HalfCheetah-v5?every=-3", "every"),
@@ -162,7 +184,7 @@ def test_cheetah_targets_change_the_reward():
     ("Nope-v9", "families: lcsac, metaworld, mujoco, nonstationary, metarl"),
 ])
 def test_bad_ids_and_options_are_rejected_in_one_line(env_id, expected, capsys, tmp_path):
-    with pytest.raises(envs.EnvError, match=expected.replace("(", r"\(")):
+    with pytest.raises(envs.EnvError, match=re.escape(expected)):
         envs.make(env_id)
     assert main(["train", "--env", env_id, "--out", str(tmp_path / "run")]) == 2
     err = capsys.readouterr().err

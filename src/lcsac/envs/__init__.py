@@ -3,7 +3,7 @@
     FAMILY/NAME?key=value&key=value
 
     lcsac/PointGoal-v0                      n_goals, episode_steps, reveal
-    metaworld/TASK-v3-N, metaworld/TASK-v3  task_seed, test_tasks=train|held_out, reveal
+    metaworld/TASK-v3-N, metaworld/TASK-v3  task_seed, test_tasks=train|held_out, object=task|fixed, reveal
     mujoco/Hopper-v5 (HalfCheetah, Ant, Humanoid, Walker2d)
     nonstationary/HalfCheetah-v5?params=mass,damping&scale=0.5:2&every=episode   (or every=K), reveal
     metarl/cheetah-vel-v5?scale=0:3, metarl/cheetah-dir-v5                         every, reveal
@@ -107,8 +107,16 @@ def _build_metaworld(name: str, opts: dict[str, str], max_steps: int) -> gym.Env
     test_tasks = opts.get("test_tasks", "train")
     if test_tasks not in ("train", "held_out"):
         raise EnvError(f"option test_tasks={test_tasks!r}: allowed values are train, held_out")
-    return MetaWorldTasks(task, n_tasks, task_seed=_int("task_seed", opts.get("task_seed", "0")),
-                          test_tasks=test_tasks, max_episode_steps=max_steps or 500, reveal=reveal)
+    obj = opts.get("object", "task")
+    if obj not in ("task", "fixed"):
+        raise EnvError(f"option object={obj!r}: allowed values are task, fixed")
+    task_seed = _int("task_seed", opts.get("task_seed", "0"))
+    try:
+        return MetaWorldTasks(task, n_tasks, task_seed=task_seed,
+                              test_tasks=test_tasks, max_episode_steps=max_steps or 500, reveal=reveal,
+                              fixed_object=obj == "fixed")
+    except ValueError as e:
+        raise EnvError(f"metaworld/{name}: {e}") from None
 
 
 def _build_mujoco(name: str, opts: dict[str, str], max_steps: int) -> gym.Env:
@@ -150,9 +158,11 @@ FAMILIES = {f.name: f for f in (
            {"n_goals": "number of hidden goals (10)", "episode_steps": "steps per episode (50)",
             "reveal": _REVEAL}, _build_point_goal),
     Family("metaworld", ("metaworld/push-v3-10", "metaworld/reach-v3-1", "metaworld/pick-place-v3?task_seed=3",
-                         "metaworld/push-v3-10?test_tasks=held_out"),
+                         "metaworld/push-v3-10?test_tasks=held_out", "metaworld/reach-v3-10?object=fixed"),
            {"task_seed": "seed of the N tasks drawn (0)",
             "test_tasks": "train (evaluate on the training tasks) or held_out",
+            "object": "task (each task's own object start, visible: it tells the task apart) or fixed "
+                      "(one start for all tasks: only the goal differs, and it is hidden) (task)",
             "reveal": "true: write the goal into its observation slots (the oracle) (false)"}, _build_metaworld),
     Family("mujoco", tuple(f"mujoco/{t}" for t in MUJOCO_TASKS), {}, _build_mujoco),
     Family("nonstationary", ("nonstationary/HalfCheetah-v5",

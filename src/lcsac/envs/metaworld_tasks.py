@@ -5,6 +5,11 @@ same N tasks in every process. The goal is hidden from the observation (the pape
 zeroes its slots), `info["success"]` is passed on, and episodes truncate at `max_episode_steps`
 (Meta-World's 500 by default) and are never stepped past it. `metaworld/TASK-v3` is the 50 MT1 tasks.
 `info["hidden_task"]` is the goal position; `reveal=True` writes it into the goal slots (the oracle).
+
+The object's start position is visible, and in ML1 each task draws its own: with a fixed list of tasks it
+names the task, so a memoryless policy can learn where each goal is from it (on reach-v3-10 plain SAC
+does). `fixed_object=True` starts every task's object at one position (the mean of the tasks' starts), so
+that only the goal differs between tasks and nothing in the observation tells it.
 """
 
 from __future__ import annotations
@@ -51,11 +56,14 @@ class MetaWorldTasks(gym.Env):
     metadata = {"render_modes": []}
 
     def __init__(self, task: str, n_tasks: int | None = None, task_seed: int = 0, test_tasks: str = "train",
-                 max_episode_steps: int = 500, reveal: bool = False) -> None:
+                 max_episode_steps: int = 500, reveal: bool = False, fixed_object: bool = False) -> None:
         metaworld = _import_metaworld()
         self.tasks = draw_tasks(task, n_tasks, task_seed, held_out=test_tasks == "held_out")
         self._env = metaworld.ML1(f"{task}-v3", seed=task_seed).train_classes[f"{task}-v3"]()
         self._env._partially_observable = True  # hide the goal
+        self._object: np.ndarray | None = None
+        if fixed_object:
+            self._object = self._common_object(task)
         self.max_episode_steps = min(max_episode_steps, self._env.max_path_length)
         self.observation_space = gym.spaces.Box(
             self._env.observation_space.low, self._env.observation_space.high, dtype=np.float64)
@@ -81,11 +89,31 @@ class MetaWorldTasks(gym.Env):
             obs[-3:] = goal  # Meta-World's goal slots (zero while the goal is hidden)
         return obs
 
+    def _common_object(self, task: str) -> np.ndarray:
+        """The mean of the tasks' object starts; refused where a task's reset vector is not (object xyz,
+        goal xyz), or where Meta-World would redraw (it needs object and goal 15 cm apart in x-y)."""
+        vectors = []
+        for t in self.tasks:
+            self._set_task(t)
+            vectors.append(np.array(self._env._last_rand_vec, dtype=np.float64))
+        if any(v.shape != (6,) for v in vectors):
+            raise ValueError(f"object=fixed: {task}'s tasks are not (object xyz, goal xyz); it suits reach, "
+                             "push, pick-place and the like")
+        common = np.mean([v[:3] for v in vectors], axis=0)
+        close = [i for i, v in enumerate(vectors) if np.linalg.norm(common[:2] - v[3:5]) < 0.15]
+        if close:
+            raise ValueError(f"object=fixed: the common object start {np.round(common, 3).tolist()} lies within "
+                             f"15 cm of the goal of task(s) {close}")
+        return common
+
     def _set_task(self, task) -> None:
-        """Meta-World's set_task, then hide the goal again (MT1 tasks arrive goal-observable)."""
+        """Meta-World's set_task, then hide the goal again (MT1 tasks arrive goal-observable); with a fixed
+        object, the task's reset vector gets the common object start."""
         env = self._env
         _ = env.sawyer_observation_space  # cached; set_task may delete it when observability changes
         env.set_task(task)
+        if self._object is not None:
+            env._last_rand_vec = np.concatenate([self._object, env._last_rand_vec[3:]])
         if not env._partially_observable:
             env._partially_observable = True
             env.__dict__.pop("sawyer_observation_space", None)  # recomputed, goal-hidden, when next used
