@@ -90,3 +90,18 @@ def test_preset_paper_comes_before_the_config_file_and_set(tmp_path):
     config = config_from_args(args)
     assert (config.preset, config.context_squash, config.window, config.horizon) == ("paper", "none", 7, 3)
     assert main(["train", "--preset", "fancy"]) == 2
+
+
+def test_probe_prints_the_probe_and_the_spread_and_draws_the_contexts(tmp_path, capsys):
+    run = tmp_path / "run"
+    assert main(["train", "--steps", "300", "--out", str(run), "--quiet", *TINY_SET]) == 0
+    capsys.readouterr()
+    assert main(["probe", str(run), "--episodes", "4", "--out", str(tmp_path / "c.png")]) == 0
+    row = json.loads(capsys.readouterr().out)
+    assert row["step"] == 300 and row["episodes"] == 4 and -1.0 <= row["probe_r2"] <= 1.0
+    assert row["context_std"] > 0 and 0.0 <= row["saturated"] <= 1.0  # a live, tanh-squashed context
+    assert (tmp_path / "c.png").stat().st_size > 1000 and (tmp_path / "c.svg").exists()
+    assert main(["probe", str(run), "--episodes", "1"]) == 2  # it fits on half and scores on half
+    sac = tmp_path / "sac"
+    assert main(["train", "--algo", "sac", "--steps", "150", "--out", str(sac), "--quiet", *TINY_SET]) == 0
+    assert main(["probe", str(sac)]) == 2 and "no context" in capsys.readouterr().err

@@ -192,6 +192,16 @@ def test_a_short_run_with_the_defaults_carries_the_goal_far_better_than_a_frozen
     assert trained["return_mean"] > frozen["return_mean"] + 5.0, (trained, frozen)
 
 
+def test_context_spread_tells_a_dead_encoder_from_a_live_one():
+    from lcsac.probe import context_spread
+
+    dead = np.tile([1.0, -1.0, 0.5], (6, 1))  # every context the same, two entries saturated
+    assert context_spread(dead) == {"context_std": 0.0, "saturated": round(2 / 3, 4)}
+    live = np.array([[0.3, 0.1], [-0.3, -0.1], [0.3, 0.995]])  # stds 0.2828 and 0.4761
+    assert context_spread(live) == {"context_std": 0.3795, "saturated": round(1 / 6, 4)}
+    assert context_spread(live, squashed=False) == {"context_std": 0.3795}
+
+
 def test_probe_split_puts_each_repeated_task_in_both_halves():
     from lcsac.probe import _fitting_episodes
 

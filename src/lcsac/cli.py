@@ -161,7 +161,7 @@ def _eval(args: argparse.Namespace) -> int:
 
 def _probe(args: argparse.Namespace) -> int:
     from lcsac.evaluation import ContextSamples
-    from lcsac.probe import plot_contexts
+    from lcsac.probe import context_spread, plot_contexts
 
     if args.episodes < 2:
         raise ConfigError(f"--episodes={args.episodes}: the probe needs >= 2 (it fits on half, scores on half)")
@@ -178,7 +178,8 @@ def _probe(args: argparse.Namespace) -> int:
     fig = plot_contexts(contexts, tasks, title)
     fig.savefig(out.with_suffix(".png"), dpi=150)
     fig.savefig(out.with_suffix(".svg"))
-    print(json.dumps({"step": model.step, "episodes": args.episodes, **result,
+    spread = context_spread(contexts, squashed=model.config.context_squash == "tanh")
+    print(json.dumps({"step": model.step, "episodes": args.episodes, **result, **spread,
                       "figure": str(out.with_suffix(".png"))}))
     return 0
 

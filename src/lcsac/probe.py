@@ -75,6 +75,17 @@ def probe_r2(contexts: np.ndarray, tasks: np.ndarray, episodes: np.ndarray) -> f
     return float(np.maximum(r2, R2_FLOOR).mean())
 
 
+def context_spread(contexts: np.ndarray, squashed: bool = True) -> dict[str, float]:
+    """How much the contexts vary at all: `context_std`, the per-dimension std over samples (mean over the
+    dimensions), and `saturated`, the fraction of entries with |c| > 0.99 (tanh-squashed contexts only).
+    A probe near 0 with `context_std` near 0 is a dead encoder (every context the same), not a weak one."""
+    contexts = np.asarray(contexts, np.float64)
+    out = {"context_std": round(float(contexts.std(0).mean()), 4)}
+    if squashed:
+        out["saturated"] = round(float((np.abs(contexts) > 0.99).mean()), 4)
+    return out
+
+
 def plot_contexts(contexts: np.ndarray, tasks: np.ndarray, title: str = ""):
     """The contexts in two dimensions (PCA), coloured by hidden task: do contexts separate tasks?"""
     import matplotlib
