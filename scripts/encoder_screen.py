@@ -25,7 +25,7 @@ from lcsac.agent import Agent
 from lcsac.config import Config
 from lcsac.context import ContextHistory
 from lcsac.encoder import ContextEncoder
-from lcsac.probe import probe_r2
+from lcsac.probe import context_spread, probe_r2
 from lcsac.trainer import LCSAC
 
 
@@ -78,7 +78,7 @@ def score(encoder: ContextEncoder, window: int, mode: str, data: ProbeEpisodes, 
             steps.append(t + 1)
     contexts, tasks, ids, early = map(np.array, (contexts, tasks, ids, np.array(steps) <= first))
     r2 = (probe_r2(contexts, tasks, ids), probe_r2(contexts[early], tasks[early], ids[early]))
-    return {"probe_r2": r2[0], f"probe_r2_first{first}": r2[1]}
+    return {"probe_r2": r2[0], f"probe_r2_first{first}": r2[1], **context_spread(contexts, encoder.squash)}
 
 
 def parse_variant(text: str) -> tuple[str, dict[str, str]]:
@@ -133,11 +133,11 @@ def main() -> None:
                 print(json.dumps(row), flush=True)
 
     early = f"probe_r2_first{args.first}"
-    print(f"\n| variant | seed | updates | probe_r2 | probe_r2, steps 1-{args.first} |")
-    print("| --- | --- | --- | --- | --- |")
+    print(f"\n| variant | seed | updates | probe_r2 | probe_r2, steps 1-{args.first} | context_std | saturated |")
+    print("| --- | --- | --- | --- | --- | --- | --- |")
     for r in rows:
-        r2 = ["-" if r[k] is None else f"{r[k]:.3f}" for k in ("probe_r2", early)]
-        print(f"| {r['variant']} | {r['seed']} | {r['updates']} | {r2[0]} | {r2[1]} |")
+        cells = ["-" if r.get(k) is None else f"{r[k]:.3f}" for k in ("probe_r2", early, "context_std", "saturated")]
+        print(f"| {r['variant']} | {r['seed']} | {r['updates']} | {' | '.join(cells)} |")
 
 
 if __name__ == "__main__":
