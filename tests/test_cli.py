@@ -105,3 +105,17 @@ def test_probe_prints_the_probe_and_the_spread_and_draws_the_contexts(tmp_path, 
     sac = tmp_path / "sac"
     assert main(["train", "--algo", "sac", "--steps", "150", "--out", str(sac), "--quiet", *TINY_SET]) == 0
     assert main(["probe", str(sac)]) == 2 and "no context" in capsys.readouterr().err
+
+
+def test_eval_on_another_env_id_with_the_same_spaces(tmp_path, capsys):
+    run = tmp_path / "run"
+    assert main(["train", "--algo", "sac", "--steps", "150", "--out", str(run), "--quiet", *TINY_SET]) == 0
+    capsys.readouterr()
+    rows = []
+    for extra in ([], ["--env", "lcsac/PointGoal-v0"], ["--env", "lcsac/PointGoal-v0?n_goals=1"]):
+        assert main(["eval", str(run), "--episodes", "3", *extra]) == 0
+        rows.append(json.loads(capsys.readouterr().out))
+    assert rows[1] == rows[0]  # the run's own id: the very same evaluation stream
+    assert rows[2]["return_mean"] != rows[0]["return_mean"]  # one goal instead of ten
+    assert main(["eval", str(run), "--env", "lcsac/PointGoal-v0?reveal=true"]) == 2  # 4 observations, not 2
+    assert "the run's are (2,)" in capsys.readouterr().err

@@ -78,12 +78,37 @@ def build_parser() -> argparse.ArgumentParser:
     pr.add_argument("--episodes", type=int, default=40, help="evaluation episodes to collect (default: 40)")
     pr.add_argument("--out", type=Path, default=None, help="figure path (default: RUN_DIR/contexts.png)")
     pr.add_argument("--device", default=None, help="torch device (default: the run's)")
+    pr.add_argument("--env", default=None, help=ENV_HELP)
 
     ev = sub.add_parser("eval", help="evaluate a run's final checkpoint; prints one JSON line")
     ev.add_argument("run_dir", type=Path)
     ev.add_argument("--episodes", type=int, default=None, help="episodes (default: the run's eval_episodes)")
     ev.add_argument("--device", default=None, help="torch device (default: the run's)")
+    ev.add_argument("--env", default=None, help=ENV_HELP)
     return parser
+
+
+ENV_HELP = ("evaluate on this environment id instead of the run's (same observation and action spaces), "
+            "e.g. metaworld/reach-v3-10?test_tasks=held_out for goals never trained on")
+
+
+def _load_for_eval(args: argparse.Namespace) -> LCSAC:
+    """The run's model, its evaluation environment replaced by `--env` where one is given."""
+    from lcsac import envs
+
+    model = LCSAC.load(args.run_dir, device=args.device)
+    if args.env:
+        cfg, own = model.config, model.eval_env
+        env = envs.make_for_run(args.env, cfg.max_episode_steps, cfg.history_length)
+        if (env.observation_space.shape, env.action_space.shape) != (own.observation_space.shape,
+                                                                     own.action_space.shape):
+            raise ConfigError(f"--env {args.env}: observations {env.observation_space.shape} and actions "
+                              f"{env.action_space.shape}, the run's are {own.observation_space.shape} and "
+                              f"{own.action_space.shape}")
+        env.action_space.seed(cfg.seed + 1)
+        env.reset(seed=cfg.seed + 1_000_003)  # the stream the run's own evaluation environment uses
+        model.eval_env = env
+    return model
 
 
 def config_from_args(args: argparse.Namespace) -> Config:
@@ -154,7 +179,7 @@ def _prepare_out(out: Path, force: bool, checkpoint_bytes: int) -> None:
 def _eval(args: argparse.Namespace) -> int:
     if args.episodes is not None and args.episodes < 1:
         raise ConfigError(f"--episodes={args.episodes}: must be >= 1")
-    model = LCSAC.load(args.run_dir, device=args.device)
+    model = _load_for_eval(args)
     print(json.dumps(model.evaluate(args.episodes)))
     return 0
 
@@ -165,16 +190,17 @@ def _probe(args: argparse.Namespace) -> int:
 
     if args.episodes < 2:
         raise ConfigError(f"--episodes={args.episodes}: the probe needs >= 2 (it fits on half, scores on half)")
-    model = LCSAC.load(args.run_dir, device=args.device)
+    model = _load_for_eval(args)
     if model.agent.encoder is None:
         raise ConfigError(f"{args.run_dir}: algo={model.config.algo} has no context to probe")
     samples = ContextSamples()
     result = model.evaluate(args.episodes, samples)
     if not samples.contexts:
-        raise ConfigError(f"{model.config.env}: reports no info['hidden_task'], so there is nothing to probe")
+        env_id = args.env or model.config.env
+        raise ConfigError(f"{env_id}: reports no info['hidden_task'], so there is nothing to probe")
     contexts, tasks, _ = samples.arrays()
     out = args.out or args.run_dir / "contexts.png"
-    title = f"{model.config.env}, {args.run_dir.name}, step {model.step}: probe_r2 = {result['probe_r2']}"
+    title = f"{args.env or model.config.env}, {args.run_dir.name}, step {model.step}: probe_r2 = {result['probe_r2']}"
     fig = plot_contexts(contexts, tasks, title)
     fig.savefig(out.with_suffix(".png"), dpi=150)
     fig.savefig(out.with_suffix(".svg"))
