@@ -17,7 +17,7 @@ import torch
 
 from lcsac import checkpoint, envs, run_files
 from lcsac.config import SB3_ALGOS, Config, ConfigError
-from lcsac.evaluation import evaluate
+from lcsac.evaluation import evaluate, make_eval_env
 from lcsac.logger import RunLogger
 
 
@@ -60,8 +60,7 @@ class Baseline:
         cls = _sb3_class(cfg.algo)
         torch.set_num_threads(cfg.threads or 1)
         self.env = envs.make_for_run(cfg.env, cfg.max_episode_steps, cfg.history_length)
-        self.eval_env = envs.make_for_run(cfg.env, cfg.max_episode_steps, cfg.history_length)
-        self.eval_env.reset(seed=cfg.seed + 1_000_003)
+        self.eval_env = make_eval_env(cfg)
         self.model = cls("MlpPolicy", self.env, seed=cfg.seed, device=cfg.device, verbose=0)
         self.step = 0
         self.interrupted = False

@@ -94,19 +94,16 @@ ENV_HELP = ("evaluate on this environment id instead of the run's (same observat
 
 def _load_for_eval(args: argparse.Namespace) -> LCSAC:
     """The run's model, its evaluation environment replaced by `--env` where one is given."""
-    from lcsac import envs
+    from lcsac.evaluation import make_eval_env
 
     model = LCSAC.load(args.run_dir, device=args.device)
     if args.env:
-        cfg, own = model.config, model.eval_env
-        env = envs.make_for_run(args.env, cfg.max_episode_steps, cfg.history_length)
+        own, env = model.eval_env, make_eval_env(model.config, args.env)
         if (env.observation_space.shape, env.action_space.shape) != (own.observation_space.shape,
                                                                      own.action_space.shape):
             raise ConfigError(f"--env {args.env}: observations {env.observation_space.shape} and actions "
                               f"{env.action_space.shape}, the run's are {own.observation_space.shape} and "
                               f"{own.action_space.shape}")
-        env.action_space.seed(cfg.seed + 1)
-        env.reset(seed=cfg.seed + 1_000_003)  # the stream the run's own evaluation environment uses
         model.eval_env = env
     return model
 
@@ -191,20 +188,20 @@ def _probe(args: argparse.Namespace) -> int:
     if args.episodes < 2:
         raise ConfigError(f"--episodes={args.episodes}: the probe needs >= 2 (it fits on half, scores on half)")
     model = _load_for_eval(args)
+    env_id = args.env or model.config.env
     if model.agent.encoder is None:
         raise ConfigError(f"{args.run_dir}: algo={model.config.algo} has no context to probe")
     samples = ContextSamples()
     result = model.evaluate(args.episodes, samples)
     if not samples.contexts:
-        env_id = args.env or model.config.env
         raise ConfigError(f"{env_id}: reports no info['hidden_task'], so there is nothing to probe")
     contexts, tasks, _ = samples.arrays()
     out = args.out or args.run_dir / "contexts.png"
-    title = f"{args.env or model.config.env}, {args.run_dir.name}, step {model.step}: probe_r2 = {result['probe_r2']}"
+    title = f"{env_id}, {args.run_dir.name}, step {model.step}: probe_r2 = {result['probe_r2']}"
     fig = plot_contexts(contexts, tasks, title)
     fig.savefig(out.with_suffix(".png"), dpi=150)
     fig.savefig(out.with_suffix(".svg"))
-    spread = context_spread(contexts, squashed=model.config.context_squash == "tanh")
+    spread = context_spread(contexts, squashed=model.agent.encoder.squash)
     print(json.dumps({"step": model.step, "episodes": args.episodes, **result, **spread,
                       "figure": str(out.with_suffix(".png"))}))
     return 0

@@ -9,8 +9,20 @@ from dataclasses import dataclass, field
 import gymnasium as gym
 import numpy as np
 
+from lcsac import envs
 from lcsac.agent import Agent
+from lcsac.config import Config
 from lcsac.probe import probe_r2
+
+
+def make_eval_env(config: Config, env_id: str | None = None) -> gym.Env:
+    """A run's evaluation environment: an object of its own on its own seeded streams (reset seed
+    `seed + 1_000_003`, action space `seed + 1`), independent of training; on `env_id` where given
+    (another id with the same spaces), else on the run's env."""
+    env = envs.make_for_run(env_id or config.env, config.max_episode_steps, config.history_length)
+    env.action_space.seed(config.seed + 1)
+    env.reset(seed=config.seed + 1_000_003)
+    return env
 
 
 @dataclass

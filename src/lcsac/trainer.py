@@ -25,7 +25,7 @@ from tqdm import tqdm
 from lcsac import checkpoint, envs, run_files
 from lcsac.agent import Agent
 from lcsac.config import SB3_ALGOS, Config, ConfigError
-from lcsac.evaluation import ContextSamples, evaluate
+from lcsac.evaluation import ContextSamples, evaluate, make_eval_env
 from lcsac.logger import RunLogger
 from lcsac.run_state import RunState, restore_run, save_run
 
@@ -69,10 +69,8 @@ class LCSAC:
         torch.set_num_threads(cfg.threads or available_cores())
         seed_everything(cfg.seed)
         self.env = envs.make_for_run(cfg.env, cfg.max_episode_steps, cfg.history_length)
-        self.eval_env = envs.make_for_run(cfg.env, cfg.max_episode_steps, cfg.history_length)
+        self.eval_env = make_eval_env(cfg)
         self.env.action_space.seed(cfg.seed)
-        self.eval_env.action_space.seed(cfg.seed + 1)
-        self.eval_env.reset(seed=cfg.seed + 1_000_003)  # its own stream, independent of training
         self.agent = Agent(cfg, self.env.observation_space, self.env.action_space)
         self.history = self.agent.history(training=True)
         self.run = RunState(next_checkpoint=cfg.checkpoint_every)  # everything a checkpoint's meta holds
