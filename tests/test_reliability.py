@@ -36,9 +36,11 @@ def final_parameters(run):
     return state["agent"]
 
 
-def test_sigkill_after_a_checkpoint_then_resume_equals_a_straight_run(tmp_path):
+@pytest.mark.parametrize("algo", ["lcsac", "rsac"])
+def test_sigkill_after_a_checkpoint_then_resume_equals_a_straight_run(algo, tmp_path):
     straight, killed = tmp_path / "straight", tmp_path / "killed"
-    args = ["train", "--algo", "lcsac", "--steps", "2000", "--seed", "4", *SMALL, "--set", "checkpoint_every=1000"]
+    args = ["train", "--algo", algo, "--steps", "2000", "--seed", "4", *SMALL, "--set", "checkpoint_every=1000",
+            "--set", "segment_batch_size=2"]
     subprocess.run([*CLI, *args, "--out", str(straight)], check=True, capture_output=True)
 
     proc = subprocess.Popen([*CLI, *args, "--out", str(killed)], stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
@@ -56,7 +58,7 @@ def test_sigkill_after_a_checkpoint_then_resume_equals_a_straight_run(tmp_path):
     assert read_rows(straight / "eval.csv") == read_rows(killed / "eval.csv")
     assert read_rows(straight / "train.csv") == read_rows(killed / "train.csv")
     a, b = final_parameters(straight), final_parameters(killed)
-    assert {"sac", "encoder"} <= set(a)
+    assert {"sac", "encoder" if algo == "lcsac" else "rsac_encoders"} <= set(a)
     for part in (k for k in a if "optimizer" not in k):
         for name, value in a[part].items():
             assert torch.equal(value, b[part][name]), (part, name)

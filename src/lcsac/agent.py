@@ -1,7 +1,9 @@
 """The LC-SAC agent: encoder, contrastive loss, SAC and both buffers, with the two update rules.
 
 `update_rl` is Phase 2 of the paper (SAC on D_rl with stored contexts) and `update_encoder` is Phase 3
-(paper eq. 5 on windows from D_c). With `algo=sac` no encoder, InfoNCE or D_c is built at all.
+(paper eq. 5 on windows from D_c). With `algo=sac` no encoder, InfoNCE or D_c is built at all. With
+`algo=rsac` (recurrent SAC) the actor and critics have encoders of their own trained by the SAC losses on
+segments of D_c (`lcsac.rsac`), and there is no D_rl.
 """
 
 from __future__ import annotations
@@ -12,12 +14,13 @@ import torch
 from torch import Tensor
 
 from lcsac import objectives
-from lcsac.buffers import ContextBuffer, RLBuffer, WindowBatch
+from lcsac.buffers import ContextBuffer, RLBuffer, SegmentBatch, WindowBatch
 from lcsac.config import Config
 from lcsac.context import ContextHistory
 from lcsac.encoder import ContextEncoder
 from lcsac.fused import FusedUpdate
 from lcsac.kernels import adam, adam_step
+from lcsac.rsac import RecurrentSAC
 from lcsac.sac import SAC, Batch
 
 
@@ -30,21 +33,29 @@ class Agent:
         self.device = torch.device(cfg.device)
         self.obs_dim = int(np.prod(observation_space.shape))
         self.act_dim = int(np.prod(action_space.shape))
-        self.context_dim = cfg.context_dim if cfg.uses_context else 0
+        self.context_dim = cfg.context_dim if cfg.uses_context or cfg.recurrent else 0
         self.rng = np.random.default_rng(cfg.seed)  # mini-batch sampling
 
         self.sac = SAC(self.obs_dim, self.act_dim, self.context_dim, action_space.low, action_space.high,
                        hidden_sizes=cfg.hidden_sizes, lr=cfg.lr, gamma=cfg.gamma, tau=cfg.tau,
                        alpha=cfg.alpha, autotune_alpha=cfg.autotune_alpha).to(self.device)
-        self._sac_update = (FusedUpdate(self.sac, compile=cfg.compile) if cfg.sac_update == "fused"
-                            else self.sac.update)
-        self.rl_buffer = RLBuffer(cfg.buffer_size, self.obs_dim, self.act_dim, self.context_dim)
+        transition_dim = self.obs_dim + self.act_dim + 1
+        self.rsac: RecurrentSAC | None = None
+        self.rl_buffer: RLBuffer | None = None
+        if cfg.recurrent:
+            self.rsac = RecurrentSAC(self.sac, transition_dim, cfg.context_dim, cfg.encoder_hidden,
+                                     squash=cfg.context_squash == "tanh",
+                                     separate_critics=cfg.critic_encoder == "separate", lr=cfg.lr).to(self.device)
+        else:
+            self._sac_update = (FusedUpdate(self.sac, compile=cfg.compile) if cfg.sac_update == "fused"
+                                else self.sac.update)
+            self.rl_buffer = RLBuffer(cfg.buffer_size, self.obs_dim, self.act_dim, self.context_dim)
 
         self.encoder: ContextEncoder | None = None
         self.objective: objectives.EncoderObjective | None = None
-        self.context_buffer: ContextBuffer | None = None
+        self.context_buffer: ContextBuffer | None = (ContextBuffer(cfg.buffer_size, self.obs_dim, self.act_dim)
+                                                     if cfg.recurrent else None)
         if cfg.uses_context:
-            transition_dim = self.obs_dim + self.act_dim + 1
             self.encoder = ContextEncoder(transition_dim, cfg.context_dim, cfg.encoder_hidden,
                                           probabilistic=cfg.context_type == "probabilistic",
                                           squash=cfg.context_squash == "tanh").to(self.device)
@@ -65,8 +76,16 @@ class Agent:
         return columns
 
     # ------------------------------------------------------------------ acting
+    @property
+    def acting_encoder(self) -> ContextEncoder | None:
+        """The encoder whose context the actor takes: LC-SAC's, rsac's actor encoder, or None (SAC)."""
+        return self.rsac.actor_encoder if self.rsac is not None else self.encoder
+
     def history(self, training: bool) -> ContextHistory | None:
-        """A fresh acting-time context tracker (sampled c while training, c = mu in evaluation)."""
+        """A fresh acting-time context tracker (sampled c while training, c = mu in evaluation); rsac's
+        carries its actor encoder's LSTM state from the episode start."""
+        if self.rsac is not None:
+            return ContextHistory(self.rsac.actor_encoder, self.config.window, "episode", False, self.device)
         if self.encoder is None:
             return None
         sample = training and self.config.context_type == "probabilistic"
@@ -84,7 +103,8 @@ class Agent:
         """Add one env step to D_c (transition) and D_rl (with the contexts used at collection time)."""
         if self.context_buffer is not None:
             self.context_buffer.add(obs, act, rew, next_obs, terminated, truncated)
-        self.rl_buffer.add(context, obs, act, rew, next_context, next_obs, terminated)
+        if self.rl_buffer is not None:
+            self.rl_buffer.add(context, obs, act, rew, next_context, next_obs, terminated)
 
     # ------------------------------------------------------------------ learning
     def _tensor(self, x: np.ndarray) -> Tensor:
@@ -94,8 +114,10 @@ class Agent:
         """Phase 2: `updates` SAC steps, each on a uniform D_rl mini-batch (contexts as stored, by default).
 
         The whole burst's mini-batches are drawn and gathered at once (one copy to the device), in the
-        order the steps would draw them one by one.
+        order the steps would draw them one by one. rsac: each step on its own batch of D_c segments.
         """
+        if self.rsac is not None:
+            return [self.rsac.update(self.segment_tensors(self.sample_segments())) for _ in range(updates)]
         size = self.config.batch_size
         slots = self.rl_buffer.sample_slots(updates * size, self.rng).reshape(updates, size)
         b = self.rl_buffer.batch(slots)
@@ -108,6 +130,15 @@ class Agent:
                 batch.context, batch.next_context = self.recompute_contexts(slots[i])
             stats.append(self._sac_update(batch))
         return stats
+
+    def sample_segments(self) -> SegmentBatch:
+        cfg = self.config
+        return self.context_buffer.sample_segments(cfg.segment_batch_size, self.rng, cfg.segment_length,
+                                                   cfg.burn_in)
+
+    def segment_tensors(self, seg: SegmentBatch) -> SegmentBatch:
+        """The same segments as tensors on the agent's device."""
+        return SegmentBatch(**{k: self._tensor(v) for k, v in vars(seg).items()})
 
     @torch.no_grad()
     def recompute_contexts(self, slots: np.ndarray) -> tuple[Tensor, Tensor]:
@@ -237,6 +268,8 @@ class Agent:
                        "pi_optimizer": self.sac.pi_optimizer}
         if self.sac.alpha_optimizer is not None:
             parts["alpha_optimizer"] = self.sac.alpha_optimizer
+        if self.rsac is not None:
+            parts["rsac_encoders"] = self.rsac.encoders
         if self.encoder is not None:
             parts.update(encoder=self.encoder, encoder_optimizer=self.encoder_optimizer)
             parts[self.objective.state_key] = self.objective

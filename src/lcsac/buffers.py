@@ -145,6 +145,44 @@ class ContextBuffer(_Ring):
             slots = self._episode_start_slots(slots, rng, window)
         return self.windows(slots, window, horizon, mode)
 
+    def segments(self, slots: np.ndarray, length: int, burn_in: int) -> SegmentBatch:
+        """The segment of `length` steps starting at each ring slot in `slots` (see `SegmentBatch`)."""
+        step0, offset0 = self.global_step(slots), self.offset[slots]
+        oldest = self.total - len(self)
+        k = np.arange(length)[None, :]
+        steps = step0[:, None] + k
+        tslot = steps % self.capacity
+        valid = (steps < self.total) & (self.offset[tslot] == offset0[:, None] + k)
+        length = int(valid.sum(1).max())  # no column that is padding in every segment
+        steps, tslot, valid = steps[:, :length], tslot[:, :length], valid[:, :length]
+
+        burn = np.minimum(np.minimum(burn_in, offset0), step0 - oldest)  # within the episode and the buffer
+        first = step0 - burn
+        # seq position p + 1 holds e_{first + p} while that step continues the episode (its offset follows)
+        rel = np.arange(int(burn.max()) + length)[None, :]
+        target = first[:, None] + rel
+        in_episode = (target < self.total) & (self.offset[target % self.capacity] == (offset0 - burn)[:, None] + rel)
+        seq = np.zeros((len(slots), rel.shape[1] + 1, self.transition.shape[1]), dtype=np.float32)
+        seq[:, 1:] = self.transition[target % self.capacity] * in_episode[..., None]
+        position = burn[:, None] + np.arange(length + 1)[None, :]
+        mask = valid[..., None]  # past its episode's end a segment's slots hold other episodes: masked
+        return SegmentBatch(seq=seq, position=position, valid=valid,
+                            obs=self.transition[tslot, : self.obs_dim] * mask,
+                            act=self.transition[tslot, self.obs_dim : -1] * mask,
+                            rew=self.transition[tslot, -1] * valid,
+                            next_obs=self.next_obs[tslot] * mask,
+                            terminated=(self.terminated[tslot] & valid).astype(np.float32))
+
+    def sample_segments(self, n: int, rng: np.random.Generator, length: int, burn_in: int) -> SegmentBatch:
+        """Segments of `length` steps: a step t drawn uniformly, then the chunk of its episode that holds it
+        (episodes cut into chunks of `length` from their start; the oldest stored steps of an episode whose
+        start has left the FIFO make a chunk of their own). Every stored step is trained on equally often,
+        and an episode no longer than `length` is one segment from its start."""
+        slots = self.sample_slots(n, rng)
+        step, offset = self.global_step(slots), self.offset[slots]
+        back = np.minimum(offset % length, step - (self.total - len(self)))
+        return self.segments((step - back) % self.capacity, length, burn_in)
+
     def _episode_start_slots(self, slots: np.ndarray, rng: np.random.Generator, window: int) -> np.ndarray:
         """Move each draw into the first l steps of its episode (never past the draw itself); redraw
         the few whose episode start has already left the FIFO."""
@@ -161,6 +199,28 @@ class ContextBuffer(_Ring):
                 return out
             slots[todo] = self.sample_slots(len(todo), rng)
         raise RuntimeError("no episode start left in the buffer: is buffer_size shorter than an episode?")
+
+
+@dataclass
+class SegmentBatch:
+    """Segments of L consecutive env steps t0 … t0+L-1 of one episode each, for recurrent SAC.
+
+    seq      [B, T, |e|]   encoder input: a zero start step, then e_first … e_{t0+L-1} (zeros after the
+                           episode's end); first = t0 - burn-in, the episode start where that is closer
+    position [B, L+1]      index of c_{t0+k} among the encoder's outputs (k = 0 … L; c_{t0+L} is the last
+                           step's c'): the output after the start step and e_first … e_{t0+k-1}
+    valid    [B, L]        step t0+k is a real step of the segment's episode (later steps are padding)
+    obs, act, rew, next_obs, terminated: [B, L, …] the segment's steps (zeros where not valid)
+    """
+
+    seq: np.ndarray
+    position: np.ndarray
+    valid: np.ndarray
+    obs: np.ndarray
+    act: np.ndarray
+    rew: np.ndarray
+    next_obs: np.ndarray
+    terminated: np.ndarray
 
 
 @dataclass

@@ -37,7 +37,7 @@ def build_parser() -> argparse.ArgumentParser:
                            epilog="config fields (set with --set key=value or in --config FILE.yaml):\n"
                                   + describe_fields())
     train.add_argument("--preset", help="lcsac (default: the best measured configuration) or paper (SPEC §1)")
-    train.add_argument("--algo", help=f"lcsac, sac, {', '.join(SB3_ALGOS)} (default: lcsac)")
+    train.add_argument("--algo", help=f"lcsac, sac, rsac, {', '.join(SB3_ALGOS)} (default: lcsac)")
     train.add_argument("--env", help="environment id, see 'lcsac envs' (default: lcsac/PointGoal-v0)")
     train.add_argument("--steps", help="environment steps (default: 100000)")
     train.add_argument("--seed", help="random seed (default: 0)")
@@ -189,7 +189,7 @@ def _probe(args: argparse.Namespace) -> int:
         raise ConfigError(f"--episodes={args.episodes}: the probe needs >= 2 (it fits on half, scores on half)")
     model = _load_for_eval(args)
     env_id = args.env or model.config.env
-    if model.agent.encoder is None:
+    if model.agent.acting_encoder is None:
         raise ConfigError(f"{args.run_dir}: algo={model.config.algo} has no context to probe")
     samples = ContextSamples()
     result = model.evaluate(args.episodes, samples)
@@ -201,7 +201,7 @@ def _probe(args: argparse.Namespace) -> int:
     fig = plot_contexts(contexts, tasks, title)
     fig.savefig(out.with_suffix(".png"), dpi=150)
     fig.savefig(out.with_suffix(".svg"))
-    spread = context_spread(contexts, squashed=model.agent.encoder.squash)
+    spread = context_spread(contexts, squashed=model.agent.acting_encoder.squash)
     print(json.dumps({"step": model.step, "episodes": args.episodes, **result, **spread,
                       "figure": str(out.with_suffix(".png"))}))
     return 0

@@ -57,9 +57,10 @@ class Config:
     preset: str = _opt("lcsac", "where the defaults come from: lcsac (the best measured configuration) or "
                        "paper (exactly SPEC §1, the published LC-SAC); fields set explicitly still win",
                        choices=tuple(PRESETS))
-    algo: str = _opt("lcsac", "algorithm: lcsac (with context), sac (context off, no encoder), or a "
-                     "Stable-Baselines3 baseline with its defaults",
-                     choices=("lcsac", "sac", *SB3_ALGOS))
+    algo: str = _opt("lcsac", "algorithm: lcsac (with context), sac (context off, no encoder), rsac (recurrent "
+                     "SAC: actor and critics each with their own encoder of the episode, trained by the SAC "
+                     "losses alone), or a Stable-Baselines3 baseline with its defaults",
+                     choices=("lcsac", "sac", "rsac", *SB3_ALGOS))
     env: str = _opt("lcsac/PointGoal-v0", "Gymnasium environment id")
     steps: int = _opt(100_000, "environment steps to train for", low=1)
     seed: int = _opt(0, "seed for torch, numpy, the environments and the action space", low=0)
@@ -119,6 +120,16 @@ class Config:
                                   choices=("float32", "bfloat16"))
     context_batch_size: int = _opt(128, "N: windows per encoder update (InfoNCE batch)", low=2)
 
+    # --- recurrent SAC (algo=rsac; the encoders use context_dim, encoder_hidden, context_squash) ---
+    segment_length: int = _opt(64, "rsac: L, env steps per training segment (masked past the episode end)", low=1)
+    burn_in: int = _opt(64, "rsac: at most this many steps of the episode before a segment are fed to the "
+                        "encoders first (from the episode start where it is closer: then exactly how the "
+                        "agent acts)", low=0)
+    segment_batch_size: int = _opt(8, "rsac: segments per SAC update (8 of 50 steps: about 3x the samples of "
+                                   "a SAC batch, 4.7x its time an update)", low=1)
+    critic_encoder: str = _opt("shared", "rsac: one encoder for both twin critics (shared) or one each "
+                               "(separate); the actor always has its own", choices=("shared", "separate"))
+
     # --- schedule (Algorithm 1) ---
     update_start: int = _opt(2000, "random actions and no updates for this many steps", low=0)
     rl_update_every: int = _opt(50, "N_rl: run SAC updates every this many env steps", low=1)
@@ -166,7 +177,13 @@ class Config:
 
     @property
     def uses_context(self) -> bool:
+        """An encoder trained by its own objective (LC-SAC), with D_c and the contexts in D_rl."""
         return self.algo == "lcsac"
+
+    @property
+    def recurrent(self) -> bool:
+        """Recurrent SAC: encoders trained end to end by the SAC losses on segments of D_c."""
+        return self.algo == "rsac"
 
     @staticmethod
     def burst(every: int, per_step: float) -> int:
@@ -232,6 +249,7 @@ class Config:
 # `lcsac train --help` groups the fields: each section starts at its first field (fields are in section order).
 SECTIONS = (("run", "preset"), ("SAC (paper eqs. 6-8)", "batch_size"),
             ("context encoder and its objective (paper eqs. 4-5)", "context_dim"),
+            ("recurrent SAC (algo=rsac)", "segment_length"),
             ("schedule (Algorithm 1)", "update_start"), ("evaluation, logs and checkpoints", "eval_every"))
 
 

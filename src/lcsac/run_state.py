@@ -61,7 +61,9 @@ def save_run(directory: Path, run: RunState, agent: Agent, config: Config,
             "mid_episode": not run.needs_reset, **run.saved_fields(), "rng": rng}
     arrays = None
     if config.save_buffers:
-        arrays = {f"rl/{k}": v for k, v in agent.rl_buffer.state_dict().items()}
+        arrays = {}
+        if agent.rl_buffer is not None:
+            arrays.update({f"rl/{k}": v for k, v in agent.rl_buffer.state_dict().items()})
         if agent.context_buffer is not None:
             arrays.update({f"dc/{k}": v for k, v in agent.context_buffer.state_dict().items()})
     checkpoint.save(directory, state, meta, arrays)
@@ -79,7 +81,8 @@ def restore_run(state: dict, meta: dict, arrays: dict[str, np.ndarray] | None, a
     for name, gen in generators.items():
         checkpoint.set_generator_state(gen, rng[name])
     if arrays is not None:
-        agent.rl_buffer.load_state_dict({k[3:]: v for k, v in arrays.items() if k.startswith("rl/")})
+        if agent.rl_buffer is not None:
+            agent.rl_buffer.load_state_dict({k[3:]: v for k, v in arrays.items() if k.startswith("rl/")})
         if agent.context_buffer is not None:
             agent.context_buffer.load_state_dict({k[3:]: v for k, v in arrays.items() if k.startswith("dc/")})
     run = RunState(**{name: meta[name] for name in RunState.json_fields()})

@@ -62,7 +62,11 @@ class TwinCritic(nn.Module):
         self.n = n
 
     def forward(self, obs: Tensor, context: Tensor, act: Tensor) -> Tensor:
-        x = torch.cat([obs, context, act], dim=-1).expand(self.n, -1, -1)
+        """obs [B, |s|], act [B, |a|]; context [B, d], or [n, B, d] for one context per critic."""
+        if context.dim() == 3:
+            x = torch.cat([obs.expand(self.n, -1, -1), context, act.expand(self.n, -1, -1)], dim=-1)
+        else:
+            x = torch.cat([obs, context, act], dim=-1).expand(self.n, -1, -1)
         for layer in self.layers[:-1]:
             x = torch.relu(layer(x))
         return self.layers[-1](x).squeeze(-1)

@@ -176,12 +176,14 @@ class LCSAC:
         cfg, agent, step = self.config, self.agent, self.run.step
         if step < cfg.update_start:
             return
-        train_encoder = self.history is not None and not cfg.freeze_encoder
+        train_encoder = cfg.uses_context and not cfg.freeze_encoder
         if train_encoder and step == max(cfg.update_start, 1) and cfg.context_warmup_updates:
             self._train_encoder(cfg.context_warmup_updates)  # a context worth using before SAC starts
         if step % cfg.rl_update_every == 0:
             burst = agent.update_rl(cfg.burst(cfg.rl_update_every, cfg.rl_updates_per_step))
             self._collect(burst)
+            if agent.rsac is not None:  # the actor's encoder has changed: act with its context as it now is
+                self.context = self.history.refresh()
         if train_encoder and step % cfg.context_update_every == 0:
             self._train_encoder(cfg.burst(cfg.context_update_every, cfg.context_updates_per_step))
 

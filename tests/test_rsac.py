@@ -1,0 +1,182 @@
+"""Recurrent SAC (algo=rsac): segments, the TD target along them, where each loss's gradient goes, masking,
+and the one protocol for acting and training."""
+
+import numpy as np
+import pytest
+import torch
+
+from lcsac import LCSAC, Config
+from lcsac.buffers import ContextBuffer, SegmentBatch
+from lcsac.rsac import RecurrentSAC
+from lcsac.sac import SAC
+
+OBS, ACT = 2, 1
+
+
+def filled_buffer(episodes=((3, True), (6, False))) -> ContextBuffer:
+    """Episodes of the given lengths, each ending terminated (True) or truncated (False); random data."""
+    rng = np.random.default_rng(0)
+    buf = ContextBuffer(100, OBS, ACT)
+    for length, terminal in episodes:
+        for t in range(length):
+            last = t == length - 1
+            buf.add(rng.normal(size=OBS), rng.uniform(-1, 1, ACT), rng.normal(), rng.normal(size=OBS),
+                    terminated=last and terminal, truncated=last and not terminal)
+    return buf
+
+
+def rsac_of(separate=False, seed=0):
+    torch.manual_seed(seed)
+    sac = SAC(OBS, ACT, 3, -np.ones(ACT), np.ones(ACT), hidden_sizes=[8], lr=1e-2, gamma=0.9, tau=0.5,
+              alpha=0.2, autotune_alpha=False)
+    return RecurrentSAC(sac, OBS + ACT + 1, 3, 8, squash=True, separate_critics=separate, lr=1e-2)
+
+
+def tensors(seg: SegmentBatch) -> SegmentBatch:
+    return SegmentBatch(**{k: torch.as_tensor(v) for k, v in vars(seg).items()})
+
+
+def test_segments_start_at_the_episode_start_and_mask_what_follows_its_end():
+    buf = filled_buffer()  # episode A: global steps 0-2 (terminated), episode B: steps 3-8
+    seg = buf.segments(np.array([0, 5]), length=3, burn_in=1)
+    np.testing.assert_array_equal(seg.valid, [[True, True, True], [True, True, True]])
+    seg = buf.segments(np.array([1, 4]), length=3, burn_in=1)
+    np.testing.assert_array_equal(seg.valid, [[True, True, False], [True, True, True]])
+    np.testing.assert_array_equal(seg.seq[1, 1:5], buf.transition[3:7])  # from B's start: burn-in 1
+    assert seg.obs[0, 2].sum() == 0 and seg.rew[0, 2] == 0  # padding is zero
+    # a column that is padding in every segment is cut off
+    assert buf.segments(np.array([1, 7]), length=3, burn_in=1).valid.shape == (2, 2)
+    seg = buf.segments(np.array([1, 7]), length=3, burn_in=1)
+    # segment 0 starts at step 1 with one burn-in step (step 0, the episode start): seq = [0, e0, e1, e2]
+    np.testing.assert_array_equal(seg.seq[0, 0], 0)
+    np.testing.assert_array_equal(seg.seq[0, 1:4], buf.transition[0:3])
+    np.testing.assert_array_equal(seg.position[0], [1, 2, 3])
+    # segment 1 starts at step 7 (offset 4) with one burn-in step: seq = [0, e6, e7, e8]
+    np.testing.assert_array_equal(seg.seq[1, 1:4], buf.transition[6:9])
+    np.testing.assert_array_equal(seg.position[1], [1, 2, 3])
+
+
+def test_sampled_segments_are_chunks_of_their_episode():
+    buf = filled_buffer(((7, False),) * 14)  # 98 steps: nothing has left the FIFO
+    seg = buf.sample_segments(200, np.random.default_rng(1), length=3, burn_in=100)
+    # every segment's first step has an offset that is a multiple of L: its burn-in reaches the episode
+    # start exactly (burn_in is larger), so position[:, 0] is that offset
+    assert set(np.unique(seg.position[:, 0])) == {0, 3, 6}
+    assert (seg.valid.sum(1) == np.where(seg.position[:, 0] == 6, 1, 3)).all()
+
+
+def test_td_target_along_segments_equals_a_hand_computation(monkeypatch):
+    """2 segments of 3 steps; the first runs into the end of its (terminated) episode."""
+    buf, agent = filled_buffer(), rsac_of()
+    seg = buf.segments(np.array([1, 4]), length=3, burn_in=10)  # A: steps 1, 2 (end), pad; B: steps 4-6
+    t = tensors(seg)
+    # a' = tanh of the actor's mean, log π(a'|·) = the mean of a' (deterministic, so the hand path matches)
+    def sample(obs, c):
+        a = torch.tanh(agent.sac.actor(obs, c)[0])
+        return a, a.sum(-1)
+    monkeypatch.setattr(agent.sac.actor, "sample", sample)
+    c_pi = agent.contexts(agent.actor_encoder, t.seq, t.position)
+    target = agent.td_target(t, c_pi).reshape(2, 3)
+
+    enc, enc_q = agent.actor_encoder, agent.encoders["critic_target"][0]
+    for row, (first, steps) in enumerate([(0, [1, 2]), (3, [4, 5, 6])]):
+        for k, step in enumerate(steps):
+            history = np.concatenate([np.zeros((1, OBS + ACT + 1)), buf.transition[first : step + 1]])
+            h = torch.as_tensor(history, dtype=torch.float32)[None]
+            with torch.no_grad():
+                c_next, cq_next = enc(h)[0].mu[0, -1:], enc_q(h)[0].mu[0, -1:]
+                s_next = torch.as_tensor(buf.next_obs[step : step + 1])
+                a_next, logp = sample(s_next, c_next)
+                q_next = agent.sac.critic_target(s_next, cq_next, a_next).min(0).values
+            done = float(buf.terminated[step])
+            expected = buf.transition[step, -1] + 0.9 * (1 - done) * (q_next.item() - 0.2 * logp.item())
+            assert target[row, k].item() == pytest.approx(expected, abs=1e-5), (row, k)
+    assert buf.terminated[2] and not buf.terminated[4:7].any()
+
+
+@pytest.mark.parametrize("separate", [False, True])
+def test_each_loss_reaches_its_own_encoder_only(separate):
+    buf, agent = filled_buffer(), rsac_of(separate)
+    t = tensors(buf.segments(np.array([0, 3, 5]), length=3, burn_in=10))
+    actor_side = list(agent.actor_parameters)
+    critic_encoders = list(agent.encoders["critic"].parameters())
+
+    def grads(loss, params):
+        return [g for g in torch.autograd.grad(loss, params, allow_unused=True, retain_graph=True)]
+
+    def reached(gs):
+        return any(g is not None and g.abs().sum() > 0 for g in gs)
+
+    c_pi = agent.contexts(agent.actor_encoder, t.seq, t.position)
+    loss_q, _ = agent.critic_loss(t, c_pi)
+    assert reached(grads(loss_q, critic_encoders)) and not reached(grads(loss_q, actor_side))
+    if separate:  # each critic's encoder gets a gradient of its own
+        for encoder in agent.encoders["critic"]:
+            assert reached(grads(loss_q, list(encoder.parameters())))
+    loss_pi, _, _ = agent.actor_loss(t, c_pi)
+    actor_encoder = list(agent.actor_encoder.parameters())
+    # the critics' encoders get nothing from the actor loss (their contexts are inputs only); the critic
+    # MLPs appear in it through Q(s, a(θ)), but `update` steps only the actor's side with it
+    assert reached(grads(loss_pi, actor_encoder)) and not reached(grads(loss_pi, critic_encoders))
+
+
+def test_padding_contributes_nothing_to_either_loss():
+    buf, agent = filled_buffer(), rsac_of()
+    seg = buf.segments(np.array([1, 4]), length=3, burn_in=10)
+    assert not seg.valid.all()
+    noisy = SegmentBatch(**{k: v.copy() for k, v in vars(seg).items()})
+    rng = np.random.default_rng(3)
+    pad = ~seg.valid
+    for name in ("obs", "act", "next_obs"):
+        getattr(noisy, name)[pad] = rng.normal(size=getattr(noisy, name)[pad].shape) * 10
+    noisy.rew[pad] = 100.0
+    noisy.terminated[pad] = 1.0
+    # the encoder input after each segment's last valid step (another episode, or nothing)
+    for row in range(2):
+        last = seg.position[row, int(seg.valid[row].sum())]
+        noisy.seq[row, last + 1 :] = rng.normal(size=noisy.seq[row, last + 1 :].shape)
+    losses = []
+    for s in (seg, noisy):
+        torch.manual_seed(0)
+        t = tensors(s)
+        c_pi = agent.contexts(agent.actor_encoder, t.seq, t.position)
+        torch.manual_seed(1)
+        loss_q = agent.critic_loss(t, c_pi)[0].item()
+        torch.manual_seed(2)
+        losses.append((loss_q, agent.actor_loss(t, c_pi)[0].item()))
+    assert losses[0] == pytest.approx(losses[1], abs=1e-6)
+
+
+def test_acting_context_equals_the_one_recomputed_from_the_buffer(tiny):
+    """Record the contexts acted with after the last update burst (steps 1021-1039, the second half of an
+    episode) and recompute them from D_c's segments with the final encoder: the refresh after a burst
+    keeps acting and training one protocol."""
+    model = LCSAC(tiny(algo="rsac", steps=1039, update_start=900, rl_update_every=20, segment_batch_size=2,
+                       burn_in=100, eval_every=100_000))
+    acted = []
+    act = model.agent.act
+
+    def recording(obs, context, deterministic=False):
+        if model.step > 1020 and not deterministic:  # training steps, not the final evaluation
+            acted.append((model.step, context.copy()))
+        return act(obs, context, deterministic)
+
+    model.agent.act = recording
+    model.learn()
+    dc = model.agent.context_buffer
+    steps = np.array([s for s, _ in acted]) - 1  # global step ids (step 1 is id 0)
+    seg = tensors(dc.segments(steps % dc.capacity, length=1, burn_in=100))
+    with torch.no_grad():
+        recomputed = RecurrentSAC.contexts(model.agent.acting_encoder, seg.seq, seg.position)[:, 0].numpy()
+    np.testing.assert_allclose(np.array([c for _, c in acted]), recomputed, atol=1e-5)
+    assert np.ptp(recomputed, axis=0).max() > 1e-3  # the context depends on the history
+
+
+def test_rsac_config_builds_no_d_rl_and_probes_its_actor_encoder(tiny):
+    model = LCSAC(tiny(algo="rsac", steps=300, update_start=200, segment_batch_size=2, eval_every=300))
+    rows = model.learn()
+    assert model.agent.rl_buffer is None and model.agent.encoder is None
+    assert rows[-1]["probe_r2"] is not None
+    assert set(model.agent.state_dict()) >= {"sac", "rsac_encoders", "q_optimizer", "pi_optimizer"}
+    with pytest.raises(Exception, match="critic_encoder"):
+        Config(algo="rsac", critic_encoder="three")
