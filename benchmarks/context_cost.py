@@ -1,4 +1,5 @@
-"""What the context costs: env steps/s of LC-SAC (defaults, and `--preset paper`) against lcsac SAC.
+"""What the context costs: env steps/s of LC-SAC (defaults, and `--preset paper`) and of recurrent SAC
+(rsac, its shared and separate critic encoders) against lcsac SAC.
 
     python benchmarks/context_cost.py [--env lcsac/PointGoal-v0] [--steps 10000] [--threads 1] [--repeats 2]
 
@@ -19,6 +20,8 @@ RUNS = {
     "sac": {"algo": "sac"},
     "lcsac": {"algo": "lcsac"},
     "lcsac-paper": {"algo": "lcsac", "preset": "paper"},
+    "rsac": {"algo": "rsac"},
+    "rsac-separate": {"algo": "rsac", "critic_encoder": "separate"},
 }
 
 

@@ -52,6 +52,7 @@ def test_sigkill_after_a_checkpoint_then_resume_equals_a_straight_run(algo, tmp_
     proc.wait()
     assert proc.returncode == -signal.SIGKILL, "the run finished before it could be killed"
     assert checkpoint.load(killed / "checkpoint", with_arrays=False)[1]["step"] == 1000
+    assert (killed / ".lock").exists()  # the killed writer's lock is left behind: resume takes it over
 
     resumed = subprocess.run([*CLI, "train", "--resume", str(killed)], capture_output=True, text=True)
     assert resumed.returncode == 0, resumed.stderr

@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from lcsac import checkpoint, envs, run_files
+from lcsac import checkpoint, envs, lock, run_files
 from lcsac.config import SB3_ALGOS, Config, ConfigError
 from lcsac.evaluation import evaluate, make_eval_env
 from lcsac.logger import RunLogger
@@ -73,6 +73,13 @@ class Baseline:
         return 0  # SB3 keeps its own buffers; only the policy weights are saved
 
     def learn(self, out: str | Path | None = None, progress: bool | None = None) -> list[dict]:
+        """Train and evaluate; `out` (locked while written) receives the same files as an lcsac run."""
+        if out is None:
+            return self._learn(None)
+        with lock.hold(out):
+            return self._learn(Path(out))
+
+    def _learn(self, out: Path | None) -> list[dict]:
         cfg = self.config
         logger = None
         if out is not None:

@@ -12,7 +12,7 @@ import shutil
 import sys
 from pathlib import Path
 
-from lcsac import run_files
+from lcsac import lock, run_files
 from lcsac.baselines import make_trainer
 from lcsac.checkpoint import CheckpointError
 from lcsac.config import SB3_ALGOS, Config, ConfigError, describe_fields
@@ -49,6 +49,8 @@ def build_parser() -> argparse.ArgumentParser:
     train.add_argument("--resume", type=Path, metavar="DIR",
                        help="continue the run in DIR from its checkpoint (--steps may extend it)")
     train.add_argument("--force", action="store_true", help="overwrite an existing run in --out")
+    train.add_argument("--break-lock", action="store_true",
+                       help="take the run directory's lock from a holder on another host that is gone")
     train.add_argument("--quiet", action="store_true", help="no progress bar")
 
     sub.add_parser("envs", help="list every environment family with examples and options")
@@ -62,6 +64,13 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--backend", choices=["local", "ray"], default="local",
                      help="local processes, or Ray (a local instance unless --address is given)")
     run.add_argument("--address", default=None, help="Ray cluster address (with --backend ray)")
+    run.add_argument("--break-lock", action="store_true",
+                     help="take the results directory's lock from a holder on another host that is gone")
+
+    st = sub.add_parser("status", help="state of a run or of every run of a results directory: complete, "
+                        "partial (last checkpointed step), failed (why), running (who holds it) or new")
+    st.add_argument("directory", type=Path)
+    st.add_argument("--json", action="store_true", help="one JSON object per run instead of a table")
 
     for name, what in (("plot", "draw mean ± ½ std curves of a results directory"),
                        ("summarize", "write summary.md, summary.csv and the figure into a results directory")):
@@ -122,6 +131,21 @@ def config_from_args(args: argparse.Namespace) -> Config:
 
 
 def _train(args: argparse.Namespace) -> int:
+    """Locks the run directory before anything is read or written in it (a second writer exits 2)."""
+    target = args.resume if args.resume is not None else args.out
+    if target is None:
+        return _train_locked(args)
+    if args.resume is not None and not (args.resume / run_files.CONFIG).exists():
+        raise ConfigError(f"--resume {args.resume}: not a run directory (no {run_files.CONFIG})")
+    if args.resume is None:
+        config_from_args(args)  # a bad config is reported before the directory is made
+        if target.exists() and not target.is_dir():
+            raise ConfigError(f"--out {target}: exists and is not a directory")
+    with lock.hold(target, break_lock=args.break_lock):
+        return _train_locked(args)
+
+
+def _train_locked(args: argparse.Namespace) -> int:
     if args.resume is not None:
         if args.out is not None and args.out.resolve() != args.resume.resolve():
             raise ConfigError("--resume DIR continues the run in DIR; leave out --out (or give the same DIR)")
@@ -167,7 +191,7 @@ def _prepare_out(out: Path, force: bool, checkpoint_bytes: int) -> None:
     if free < 2 * checkpoint_bytes:  # the new checkpoint is written before the old one goes
         raise ConfigError(f"--out {out}: {free / 2**20:.0f} MiB free, checkpoints need about "
                           f"{2 * checkpoint_bytes / 2**20:.0f} MiB (or --set save_buffers=false)")
-    if force:
+    if force:  # the caller holds out's lock: no live process is writing here
         for name in run_files.RUN_FILES:
             path = out / name
             shutil.rmtree(path) if path.is_dir() else path.unlink(missing_ok=True)
@@ -221,12 +245,41 @@ def _run(args: argparse.Namespace) -> int:
     workers = args.workers or cores
     if workers < 1:
         raise ConfigError(f"--workers={workers}: must be >= 1")
-    experiments.write_record(spec, args.scale, args.out)
-    if args.backend == "ray":
-        counts = experiments.run_ray(runs, args.out, workers, max(1, cores // workers), args.address)
-    else:
-        counts = experiments.run_local(runs, args.out, workers, cores)
+    with lock.hold(args.out, break_lock=args.break_lock):  # one runner per results directory
+        experiments.write_record(spec, args.scale, args.out)
+        if args.backend == "ray":
+            counts = experiments.run_ray(runs, args.out, workers, max(1, cores // workers), args.address)
+        else:
+            counts = experiments.run_local(runs, args.out, workers, cores)
+    failed = counts.pop("failures")
     print(json.dumps({"runs": len(runs), **counts, "out": str(args.out)}))
+    for path, why in failed:
+        print(f"lcsac: run {path} failed: {why}", file=sys.stderr)
+    if failed:
+        print(f"lcsac: {len(failed)} of {len(runs)} runs failed (recorded as {run_files.FAILED} in each; "
+              f"running the grid again retries them)", file=sys.stderr)
+        return 1
+    return 0
+
+
+def _status(args: argparse.Namespace) -> int:
+    from lcsac import experiments
+
+    if not args.directory.is_dir():
+        raise ConfigError(f"{args.directory}: no such directory")
+    rows = experiments.grid_status(args.directory)
+    if not rows:
+        raise ConfigError(f"{args.directory}: no run directory (config.yaml) there or below")
+    if args.json:
+        for row in rows:
+            print(json.dumps(row))
+        return 0
+    for row in rows:
+        detail = {"partial": f"checkpoint at step {row.get('step')}", "complete": f"step {row.get('step')}",
+                  "failed": row.get("error", ""), "running": f"held by {row.get('holder', '?')}"
+                  + (f", checkpoint at step {row['step']}" if row.get("step") is not None else ""),
+                  "new": ""}[row["state"]]
+        print(f"{row['run']:<60} {row['state']:<9} {detail}")
     return 0
 
 
@@ -283,9 +336,9 @@ def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
         commands = {"train": _train, "eval": _eval, "probe": _probe, "envs": _envs, "run": _run, "plot": _plot,
-                    "summarize": _summarize}
+                    "summarize": _summarize, "status": _status}
         return commands[args.command](args)
-    except (ConfigError, EnvError, CheckpointError) as e:
+    except (ConfigError, EnvError, CheckpointError, lock.LockError) as e:
         print(f"lcsac: error: {e}", file=sys.stderr)
         return 2
     except TrainingError as e:

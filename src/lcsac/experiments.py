@@ -4,6 +4,8 @@ An experiment names environments, variants (config fields that differ between cu
 step budget. It expands into one ordinary run directory per (environment, variant, seed):
 `OUT/<env>/<variant>/seed<k>/`. `--scale S` multiplies `steps` and `eval_every` for a quick look; the
 scale is recorded in `OUT/experiment.yaml`. The runner skips complete runs and resumes interrupted ones.
+A run that raises does not stop the grid: its error is recorded in its `failed.json`, the others go on,
+and running the grid again retries it. One runner per results directory, one writer per run (`lcsac.lock`).
 
     name: fig6_metaworld
     steps: 1000000
@@ -25,11 +27,15 @@ import concurrent.futures
 import json
 import multiprocessing
 import re
+import socket
+import time
+import traceback
 from dataclasses import dataclass
 from pathlib import Path
 
 import yaml
 
+from lcsac import lock, run_files
 from lcsac.config import Config, ConfigError
 
 KEYS = {"name", "steps", "eval_every", "seeds", "base", "envs", "variants", "description"}
@@ -95,30 +101,91 @@ def expand(spec: dict, scale: float = 1.0) -> list[Run]:
     return runs
 
 
-def status(run_dir: Path) -> str:
-    """'complete', 'partial' (a checkpoint to resume from) or 'new'."""
-    from lcsac import checkpoint, run_files
+def _checkpoint_meta(run_dir: Path) -> dict | None:
+    from lcsac import checkpoint
 
     found = checkpoint.find(run_dir / run_files.CHECKPOINT)
-    if found is None:
+    return None if found is None else json.loads((found / run_files.META).read_text())
+
+
+def status(run_dir: Path) -> str:
+    """'complete', 'partial' (a checkpoint to resume from) or 'new' (a failed run counts by its checkpoint)."""
+    meta = _checkpoint_meta(run_dir)
+    if meta is None:
         return "new"
-    meta = json.loads((found / run_files.META).read_text())
     return "complete" if meta.get("complete") else "partial"
 
 
+def run_status(run_dir: Path) -> dict:
+    """What `lcsac status` prints of one run: state (complete, partial, failed, running, new), the last
+    checkpointed step, the error of a failed run, the lock's holder of a running one."""
+    meta = _checkpoint_meta(run_dir)
+    row: dict = {"step": None if meta is None else meta.get("step")}
+    holder = lock.read_holder(run_dir)
+    failed = run_dir / run_files.FAILED
+    if holder is not None and lock.holder_is_live(holder):
+        row.update(state="running", holder=lock.describe(holder))
+    elif meta is not None and meta.get("complete"):
+        row["state"] = "complete"
+    elif failed.exists():
+        row.update(state="failed", error=json.loads(failed.read_text()).get("error", "?"))
+    else:
+        row["state"] = "partial" if meta is not None else "new"
+    return row
+
+
+def grid_status(directory: Path) -> list[dict]:
+    """`run_status` of the run `directory` is, or of every run below it (by path)."""
+    runs = [directory] if (directory / run_files.CONFIG).exists() else sorted(
+        p.parent for p in directory.rglob(run_files.CONFIG) if p.parent != directory)
+    return [{"run": str(r.relative_to(directory)) if r != directory else str(r), **run_status(r)} for r in runs]
+
+
 def run_one(run_dir: str, config: dict, threads: int) -> str:
-    """Train (or resume) one run in its own process; returns its final status."""
+    """Train (or resume) one run in its own process; returns its final status: trained, resumed, skipped,
+    or failed (the error recorded in the run's failed.json; nothing is raised, so no grid stops for it)."""
     from lcsac.baselines import make_trainer
     from lcsac.trainer import LCSAC
 
     path = Path(run_dir)
-    config = Config.from_dict({**config, "threads": threads})
-    state = status(path)
-    if state == "complete":
-        return "skipped"
-    model = LCSAC.load(path, resume=True, threads=threads) if state == "partial" else make_trainer(config)
-    model.learn(out=path, progress=False)
-    return "resumed" if state == "partial" else "trained"
+    try:
+        with lock.hold(path):
+            state = status(path)
+            if state == "complete":
+                return "skipped"
+            (path / run_files.FAILED).unlink(missing_ok=True)  # a retry
+            config = Config.from_dict({**config, "threads": threads})
+            model = LCSAC.load(path, resume=True, threads=threads) if state == "partial" else make_trainer(config)
+            try:
+                model.learn(out=path, progress=False)
+            except Exception as e:
+                record_failure(path, e)
+                return "failed"
+            return "resumed" if state == "partial" else "trained"
+    except lock.LockError as e:  # another process is writing this run: not ours to record anything in
+        return f"busy: {e}"
+    except Exception as e:  # failed before training (a bad checkpoint, an env that cannot be made)
+        record_failure(path, e)
+        return "failed"
+
+
+def record_failure(run_dir: Path, error: BaseException) -> None:
+    """`failed.json`: the error's last line (what the runner prints), the traceback's end, when and where."""
+    text = f"{type(error).__name__}: {error}".strip().splitlines()[-1]
+    trace = "".join(traceback.format_exception(type(error), error, error.__traceback__))[-4000:]
+    run_dir.mkdir(parents=True, exist_ok=True)
+    (run_dir / run_files.FAILED).write_text(json.dumps({"error": text, "traceback": trace, "time": time.time(),
+                                                        "host": socket.gethostname()}, indent=1))
+
+
+def _count(counts: dict, out: Path, run: Run, result: str) -> None:
+    """Add a run's result to the counts; failures (and busy runs) go to counts['failures'] with why."""
+    if result == "failed":
+        why = json.loads((out / run.path / run_files.FAILED).read_text())["error"]
+        counts["failures"].append((str(run.path), why))
+    elif result.startswith("busy"):
+        counts["failures"].append((str(run.path), result))
+    counts[result.split(":")[0]] += 1
 
 
 def _plan(runs: list[Run], out: Path, progress: bool | None):
@@ -126,7 +193,8 @@ def _plan(runs: list[Run], out: Path, progress: bool | None):
     from tqdm import tqdm
 
     todo = [r for r in runs if status(out / r.path) != "complete"]
-    counts = {"trained": 0, "resumed": 0, "skipped": len(runs) - len(todo)}
+    counts = {"trained": 0, "resumed": 0, "skipped": len(runs) - len(todo), "failed": 0, "busy": 0,
+              "failures": []}
     bar = tqdm(total=len(runs), initial=counts["skipped"], unit="run",
                disable=None if progress is None else not progress)
     return todo, counts, bar
@@ -138,9 +206,9 @@ def run_local(runs: list[Run], out: Path, workers: int, cores: int, progress: bo
     todo, counts, bar = _plan(runs, out, progress)
     ctx = multiprocessing.get_context("spawn")
     with concurrent.futures.ProcessPoolExecutor(max_workers=workers, mp_context=ctx) as pool:
-        futures = [pool.submit(run_one, str(out / r.path), r.config.to_dict(), threads) for r in todo]
+        futures = {pool.submit(run_one, str(out / r.path), r.config.to_dict(), threads): r for r in todo}
         for future in concurrent.futures.as_completed(futures):
-            counts[future.result()] += 1
+            _count(counts, out, futures[future], future.result())
             bar.update(1)
     bar.close()
     return counts
@@ -162,10 +230,13 @@ def run_ray(runs: list[Run], out: Path, workers: int, cores_per_run: int = 1, ad
     try:
         remote = ray.remote(num_cpus=cores_per_run)(run_one)
         todo, counts, bar = _plan(runs, out, progress)
-        pending = [remote.remote(str((out / r.path).resolve()), r.config.to_dict(), cores_per_run) for r in todo]
+        # run_one records a run's exception and returns "failed", so no task error reaches the driver; a lost
+        # worker (a killed process or node) is retried by Ray and resumes from the run's checkpoint
+        refs = {remote.remote(str((out / r.path).resolve()), r.config.to_dict(), cores_per_run): r for r in todo}
+        pending = list(refs)
         while pending:
             done, pending = ray.wait(pending, num_returns=1)
-            counts[ray.get(done[0])] += 1
+            _count(counts, out, refs[done[0]], ray.get(done[0]))
             bar.update(1)
         bar.close()
         return counts

@@ -8,6 +8,7 @@ x = env steps, on the steps every seed has reached.
 from __future__ import annotations
 
 import csv
+import sys
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -40,12 +41,17 @@ def _last(path: Path, column: str) -> float | None:
 
 
 def collect(results: Path, metric: str = "return") -> dict[str, dict[str, Curve]]:
-    """{env: {variant: Curve}} over every `<env>/<variant>/seed*/eval.csv` under `results`."""
+    """{env: {variant: Curve}} over every `<env>/<variant>/seed*/eval.csv` under `results`; a run that
+    failed (its failed.json) is left out, and said so on stderr."""
     column = METRICS[metric]
     grouped: dict[tuple[str, str], list[tuple[np.ndarray, np.ndarray]]] = {}
     extras: dict[tuple[str, str], tuple[list[float], list[float]]] = {}
     for path in sorted(results.glob(f"*/*/seed*/{run_files.EVAL}")):
         env, variant = path.parts[-4], path.parts[-3]
+        if (path.parent / run_files.FAILED).exists():
+            print(f"lcsac: leaving out {path.parent.relative_to(results)}: it failed "
+                  f"(see its {run_files.FAILED})", file=sys.stderr)
+            continue
         steps, values = read_eval(path, column)
         if len(steps):
             grouped.setdefault((env, variant), []).append((steps, values))

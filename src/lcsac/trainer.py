@@ -22,7 +22,7 @@ import numpy as np
 import torch
 from tqdm import tqdm
 
-from lcsac import checkpoint, envs, run_files
+from lcsac import checkpoint, envs, lock, run_files
 from lcsac.agent import Agent
 from lcsac.config import SB3_ALGOS, Config, ConfigError
 from lcsac.evaluation import ContextSamples, evaluate, make_eval_env
@@ -104,9 +104,15 @@ class LCSAC:
 
         `progress=None` shows a progress bar only when stderr is a terminal. With `out`, a checkpoint is
         kept in `out/checkpoint` and Ctrl-C or SIGTERM stops at the next episode end after saving one.
+        `out` is locked for as long as it is written to: a second writer gets `lock.LockError` first.
         """
+        if out is None:
+            return self._learn(None, progress)
+        with lock.hold(out):
+            return self._learn(Path(out), progress)
+
+    def _learn(self, out: Path | None, progress: bool | None) -> list[dict]:
         cfg, run = self.config, self.run
-        out = Path(out) if out is not None else None
         logger = self._start_logging(out) if out is not None else None
         self._start = time.perf_counter()
         bar = tqdm(total=cfg.steps, initial=run.step, unit="step", dynamic_ncols=True, smoothing=0.05,

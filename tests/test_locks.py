@@ -1,0 +1,188 @@
+"""One writer per run directory, one runner per results directory, and grids that outlive a failing run."""
+
+import json
+import os
+import signal
+import socket
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+import yaml
+
+from lcsac import LCSAC, lock
+from lcsac.cli import main
+from lcsac.lock import LOCK_FILE, DirectoryLock, LockError
+
+CLI = [sys.executable, "-m", "lcsac.cli"]
+SMALL = ["--set", "hidden_sizes=[16,16]", "--set", "encoder_hidden=8", "--set", "update_start=200",
+         "--set", "context_update_every=250", "--set", "eval_every=500", "--set", "eval_episodes=2",
+         "--set", "batch_size=16", "--set", "context_batch_size=8", "--set", "buffer_size=5000",
+         "--set", "threads=1", "--set", "context_warmup_updates=10"]
+GRID_BASE = {"hidden_sizes": [16, 16], "encoder_hidden": 8, "update_start": 200, "batch_size": 16,
+             "context_batch_size": 8, "buffer_size": 5000, "eval_episodes": 2, "context_warmup_updates": 10,
+             "checkpoint_every": 250}
+
+
+def write_lock(directory: Path, **fields) -> None:
+    directory.mkdir(parents=True, exist_ok=True)
+    record = {"host": socket.gethostname(), "pid": os.getpid(), "since": time.time(), "token": "x", **fields}
+    (directory / LOCK_FILE).write_text(json.dumps(record))
+
+
+def dead_pid() -> int:
+    proc = subprocess.Popen([sys.executable, "-c", "pass"])
+    proc.wait()
+    return proc.pid
+
+
+def test_a_second_writer_exits_2_naming_the_first_and_writes_nothing(tmp_path):
+    run = tmp_path / "run"
+    first = subprocess.Popen([*CLI, "train", "--algo", "sac", "--steps", "100000", *SMALL, "--out", str(run)],
+                             stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    deadline = time.time() + 60
+    while not (run / "eval.csv").exists() and time.time() < deadline:
+        time.sleep(0.02)
+    for argv in (["--resume", str(run), "--steps", "200000"], ["--out", str(run), "--force", "--algo", "sac"]):
+        second = subprocess.run([*CLI, "train", *argv], capture_output=True, text=True, timeout=120)
+        assert second.returncode == 2, second.stderr
+        assert f"in use by pid {first.pid} on {socket.gethostname()}" in second.stderr
+        assert second.stderr.count("\n") == 1  # one line
+        assert first.poll() is None, "the first writer finished before the second was tried"
+    assert (run / "config.yaml").exists()  # --force removed nothing
+    first.send_signal(signal.SIGTERM)  # the first stops at its next episode end with a checkpoint
+    assert first.wait(timeout=120) == 130, first.stderr.read()
+    steps = [int(line.split(",")[0]) for line in (run / "eval.csv").read_text().splitlines()[1:]]
+    assert steps == sorted(set(steps))  # one writer: no step twice
+    assert not (run / LOCK_FILE).exists()  # released at the end
+    with DirectoryLock(run):  # free again
+        pass
+
+
+def test_a_stale_lock_of_a_dead_pid_is_taken_over_and_a_live_one_is_not(tmp_path):
+    write_lock(tmp_path / "a", pid=dead_pid())
+    with DirectoryLock(tmp_path / "a"):
+        assert json.loads((tmp_path / "a" / LOCK_FILE).read_text())["pid"] == os.getpid()
+    assert not (tmp_path / "a" / LOCK_FILE).exists()
+
+    sleeper = subprocess.Popen([sys.executable, "-c", "import time; time.sleep(60)"])
+    try:
+        write_lock(tmp_path / "b", pid=sleeper.pid, started=lock._start_time(sleeper.pid))
+        with pytest.raises(LockError, match=f"in use by pid {sleeper.pid}"):
+            DirectoryLock(tmp_path / "b").acquire()
+        with pytest.raises(LockError):  # --break-lock never takes a live local holder's lock
+            DirectoryLock(tmp_path / "b", break_lock=True).acquire()
+    finally:
+        sleeper.kill()
+        sleeper.wait()
+    with DirectoryLock(tmp_path / "b"):  # now dead: taken over
+        pass
+
+
+def test_a_lock_from_another_host_needs_a_stale_heartbeat_or_break_lock(tmp_path):
+    write_lock(tmp_path, host="elsewhere", pid=1)
+    with pytest.raises(LockError, match="elsewhere.*--break-lock"):
+        DirectoryLock(tmp_path).acquire()
+    with DirectoryLock(tmp_path, break_lock=True):
+        pass
+    write_lock(tmp_path, host="elsewhere", pid=1)
+    old = time.time() - lock.STALE_S - 10
+    os.utime(tmp_path / LOCK_FILE, (old, old))
+    with DirectoryLock(tmp_path):  # no heartbeat for longer than STALE_S: taken over
+        pass
+
+
+def test_the_lock_is_reentrant_within_a_process_and_learn_takes_it(tiny, tmp_path):
+    with lock.hold(tmp_path / "run"):
+        model = LCSAC(tiny(algo="sac", steps=300))
+        model.learn(out=tmp_path / "run")  # the same process: allowed
+        assert (tmp_path / "run" / LOCK_FILE).exists()  # still held by the outer `with`
+    assert not (tmp_path / "run" / LOCK_FILE).exists()
+    write_lock(tmp_path / "other", pid=os.getppid(), started=lock._start_time(os.getppid()))
+    with pytest.raises(LockError):
+        LCSAC(tiny(algo="sac", steps=10)).learn(out=tmp_path / "other")
+    assert not (tmp_path / "other" / "eval.csv").exists()
+
+
+def grid(tmp_path: Path, steps: int = 600) -> Path:
+    spec = {"name": "failing", "steps": steps, "eval_every": 300, "seeds": 1, "base": GRID_BASE,
+            "envs": ["lcsac/PointGoal-v0"],
+            "variants": {"SAC": {"algo": "sac"}, "LC-SAC": {"algo": "lcsac"}, "bad": {"algo": "sac", "lr": 1.0e30}}}
+    path = tmp_path / "grid.yaml"
+    path.write_text(yaml.safe_dump(spec))
+    return path
+
+
+@pytest.mark.parametrize("backend", ["local", "ray"])
+def test_a_failing_run_does_not_stop_the_grid_and_a_rerun_retries_only_it(backend, tmp_path, capsys):
+    if backend == "ray":
+        pytest.importorskip("ray")
+    out = tmp_path / "results"
+    args = ["run", str(grid(tmp_path)), "--out", str(out), "--workers", "2", "--backend", backend]
+    assert main(args) == 1
+    captured = capsys.readouterr()
+    assert "lcsac_PointGoal-v0/bad/seed0 failed: TrainingError: step" in captured.err
+    assert "non-finite" in captured.err
+    assert json.loads(captured.out.splitlines()[-1])["failed"] == 1
+    env = out / "lcsac_PointGoal-v0"
+    for good in ("SAC", "LC-SAC"):
+        assert json.loads((env / good / "seed0" / "checkpoint" / "meta.json").read_text())["complete"]
+    failed = json.loads((env / "bad" / "seed0" / "failed.json").read_text())
+    assert failed["error"].startswith("TrainingError: step")
+
+    assert main(args) == 1  # again: the two complete runs are skipped, the failed one is retried (and fails)
+    counts = json.loads(capsys.readouterr().out.splitlines()[-1])
+    assert counts["skipped"] == 2 and counts["failed"] == 1 and counts["trained"] == 0
+
+    assert main(["summarize", str(out)]) == 0
+    captured = capsys.readouterr()
+    assert "leaving out lcsac_PointGoal-v0/bad/seed0: it failed" in captured.err
+    assert "| bad |" not in captured.out and "| SAC |" in captured.out
+
+
+def test_a_second_runner_on_a_results_directory_is_refused(tmp_path, capsys):
+    out = tmp_path / "results"
+    sleeper = subprocess.Popen([sys.executable, "-c", "import time; time.sleep(60)"])
+    try:
+        write_lock(out, pid=sleeper.pid, started=lock._start_time(sleeper.pid))
+        assert main(["run", str(grid(tmp_path)), "--out", str(out)]) == 2
+        assert f"in use by pid {sleeper.pid}" in capsys.readouterr().err
+        assert not (out / "experiment.yaml").exists()
+    finally:
+        sleeper.kill()
+        sleeper.wait()
+
+
+def test_status_of_a_results_directory(tiny, tmp_path, capsys):
+    env = tmp_path / "env"
+    LCSAC(tiny(algo="sac", steps=200)).learn(out=env / "complete" / "seed0")
+    partial = LCSAC(tiny(algo="sac", steps=400, checkpoint_every=100))
+    partial._stop.set()  # as Ctrl-C does: stop at the first episode end, with a checkpoint
+    partial.learn(out=env / "partial" / "seed0")
+    assert partial.interrupted
+    from lcsac.experiments import record_failure
+    LCSAC(tiny(algo="sac", steps=100)).learn(out=env / "failed" / "seed0")
+    meta = env / "failed" / "seed0" / "checkpoint" / "meta.json"
+    meta.write_text(json.dumps({**json.loads(meta.read_text()), "complete": False}))
+    record_failure(env / "failed" / "seed0", RuntimeError("it broke\nTrainingError: step 7: non-finite loss_q"))
+    (env / "running" / "seed0").mkdir(parents=True)
+    (env / "running" / "seed0" / "config.yaml").write_text("algo: sac\n")
+    sleeper = subprocess.Popen([sys.executable, "-c", "import time; time.sleep(60)"])
+    try:
+        write_lock(env / "running" / "seed0", pid=sleeper.pid, started=lock._start_time(sleeper.pid))
+        assert main(["status", str(tmp_path), "--json"]) == 0
+        rows = {r["run"]: r for r in map(json.loads, capsys.readouterr().out.splitlines())}
+        assert main(["status", str(tmp_path)]) == 0
+        table = capsys.readouterr().out
+    finally:
+        sleeper.kill()
+        sleeper.wait()
+    assert rows["env/complete/seed0"]["state"] == "complete" and rows["env/complete/seed0"]["step"] == 200
+    assert rows["env/partial/seed0"] == {"run": "env/partial/seed0", "step": 50, "state": "partial"}
+    assert rows["env/failed/seed0"]["state"] == "failed"
+    assert rows["env/failed/seed0"]["error"] == "TrainingError: step 7: non-finite loss_q"
+    assert rows["env/running/seed0"]["state"] == "running"
+    assert f"pid {sleeper.pid}" in rows["env/running/seed0"]["holder"]
+    assert len(table.splitlines()) == 4 and "checkpoint at step 50" in table
