@@ -33,6 +33,7 @@ def test_quadratic_features_by_hand():
 
 def hidden_task_cases():
     yield "lcsac/PointGoal-v0", 2
+    yield "lcsac/PointDynamics-v0?every=5", 3
     yield "nonstationary/Hopper-v5?params=mass,gravity&every=5", 2
     yield "metarl/cheetah-vel-v5", 1
     yield "metarl/cheetah-dir-v5", 1

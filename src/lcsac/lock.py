@@ -82,6 +82,7 @@ class DirectoryLock:
         self.break_lock = break_lock
         self.token = uuid.uuid4().hex
         self._depth = 0
+        self._made = False
         self._stop = threading.Event()
         self._thread: threading.Thread | None = None
 
@@ -90,6 +91,7 @@ class DirectoryLock:
         if held is not None and held._owned():
             held._depth += 1
             return held
+        self._made = not self.directory.exists()  # removed again at release if nothing else was written
         self.directory.mkdir(parents=True, exist_ok=True)
         for _ in range(3):
             if self._create():
@@ -119,6 +121,9 @@ class DirectoryLock:
         _HELD.pop(self.directory, None)
         if self._owned():
             self.path.unlink(missing_ok=True)
+        if self._made:
+            with contextlib.suppress(OSError):  # not empty: the run wrote its files
+                self.directory.rmdir()
 
     def __enter__(self) -> DirectoryLock:
         return self.acquire()

@@ -3,6 +3,7 @@
     FAMILY/NAME?key=value&key=value
 
     lcsac/PointGoal-v0                      n_goals, episode_steps, reveal
+    lcsac/PointDynamics-v0                  angle, gain, every, goal=visible|fixed, episode_steps, reveal
     metaworld/TASK-v3-N, metaworld/TASK-v3  task_seed, test_tasks=train|held_out, object=task|fixed, reveal
     mujoco/Hopper-v5 (HalfCheetah, Ant, Humanoid, Walker2d)
     nonstationary/HalfCheetah-v5?params=mass,damping&scale=0.5:2&every=episode   (or every=K), reveal
@@ -22,13 +23,17 @@ from urllib.parse import parse_qsl
 
 import gymnasium as gym
 
+from lcsac.envs.point_dynamics import PointDynamicsEnv
 from lcsac.envs.point_goal import PointGoalEnv
 
 POINT_GOAL_ID = "lcsac/PointGoal-v0"
+POINT_DYNAMICS_ID = "lcsac/PointDynamics-v0"
 MUJOCO_TASKS = ("Hopper-v5", "HalfCheetah-v5", "Ant-v5", "Humanoid-v5", "Walker2d-v5")
 
 if POINT_GOAL_ID not in gym.registry:
     gym.register(POINT_GOAL_ID, entry_point="lcsac.envs.point_goal:PointGoalEnv")
+if POINT_DYNAMICS_ID not in gym.registry:
+    gym.register(POINT_DYNAMICS_ID, entry_point="lcsac.envs.point_dynamics:PointDynamicsEnv")
 
 
 class EnvError(ValueError):
@@ -81,14 +86,38 @@ def _every(value: str) -> int | None:
     return None if value == "episode" else _int("every", value, low=1)
 
 
-def _build_point_goal(name: str, opts: dict[str, str], max_steps: int) -> gym.Env:
-    if name != "PointGoal-v0":
-        raise EnvError(f"unknown lcsac environment '{name}'; available: PointGoal-v0")
+_POINT_OPTIONS = {"PointGoal-v0": ("n_goals", "episode_steps", "reveal"),
+                  "PointDynamics-v0": ("angle", "gain", "every", "goal", "episode_steps", "reveal")}
+
+
+def _build_point(name: str, opts: dict[str, str], max_steps: int) -> gym.Env:
+    if name not in _POINT_OPTIONS:
+        raise EnvError(f"unknown lcsac environment '{name}'; available: {', '.join(_POINT_OPTIONS)}")
+    other = [k for k in opts if k not in _POINT_OPTIONS[name]]
+    if other:
+        raise EnvError(f"lcsac/{name}: unknown option '{other[0]}'; options: {', '.join(_POINT_OPTIONS[name])}")
     reveal = _flag(opts)
-    kwargs = {k: _int(k, v, low=1) for k, v in opts.items()}
-    if max_steps:
-        kwargs["episode_steps"] = max_steps
-    return _revealed(PointGoalEnv(**kwargs), reveal)  # passes check_env: no checker wrappers on the hot path
+    kwargs: dict = {}
+    if "episode_steps" in opts or max_steps:
+        kwargs["episode_steps"] = max_steps or _int("episode_steps", opts.pop("episode_steps"), low=1)
+        opts.pop("episode_steps", None)
+    if name == "PointGoal-v0":
+        kwargs.update({k: _int(k, v, low=1) for k, v in opts.items()})
+        return _revealed(PointGoalEnv(**kwargs), reveal)  # passes check_env: no checker wrappers on the hot path
+    if "angle" in opts:
+        try:
+            kwargs["angle"] = float(opts["angle"])
+        except ValueError:
+            raise EnvError(f"option angle={opts['angle']!r}: expected degrees, 0 to 180") from None
+        if not 0 <= kwargs["angle"] <= 180:
+            raise EnvError(f"option angle={opts['angle']!r}: must be within 0 to 180 (degrees)")
+    if "gain" in opts:
+        kwargs["gain_low"], kwargs["gain_high"] = _range("gain", opts["gain"], positive=True)
+    kwargs["every"] = _every(opts.get("every", "episode"))
+    goal = opts.get("goal", "visible")
+    if goal not in ("visible", "fixed"):
+        raise EnvError(f"option goal={goal!r}: allowed values are visible, fixed")
+    return _revealed(PointDynamicsEnv(goal=goal, **kwargs), reveal)
 
 
 def _build_metaworld(name: str, opts: dict[str, str], max_steps: int) -> gym.Env:
@@ -154,9 +183,14 @@ def _build_metarl(name: str, opts: dict[str, str], max_steps: int) -> gym.Env:
 
 _REVEAL = "true: append the hidden task to the observation (the oracle) (false)"
 FAMILIES = {f.name: f for f in (
-    Family("lcsac", (POINT_GOAL_ID, "lcsac/PointGoal-v0?n_goals=4"),
-           {"n_goals": "number of hidden goals (10)", "episode_steps": "steps per episode (50)",
-            "reveal": _REVEAL}, _build_point_goal),
+    Family("lcsac", (POINT_GOAL_ID, "lcsac/PointGoal-v0?n_goals=4", POINT_DYNAMICS_ID,
+                     "lcsac/PointDynamics-v0?every=25", "lcsac/PointDynamics-v0?angle=90&gain=0.5:2&goal=fixed"),
+           {"n_goals": "PointGoal: number of hidden goals (10)", "episode_steps": "steps per episode (50)",
+            "angle": "PointDynamics: the hidden rotation is drawn from [-angle, angle] degrees (180)",
+            "gain": "PointDynamics: LOW:HIGH range of the hidden log-uniform gain (0.5:2)",
+            "every": "PointDynamics: episode, or K to redraw the dynamics every K steps (episode)",
+            "goal": "PointDynamics: visible (drawn per episode, observed) or fixed at (0, 1) (visible)",
+            "reveal": _REVEAL}, _build_point),
     Family("metaworld", ("metaworld/push-v3-10", "metaworld/reach-v3-1", "metaworld/pick-place-v3?task_seed=3",
                          "metaworld/push-v3-10?test_tasks=held_out", "metaworld/reach-v3-10?object=fixed"),
            {"task_seed": "seed of the N tasks drawn (0)",
@@ -233,4 +267,5 @@ def describe() -> str:
     return "\n".join(lines)
 
 
-__all__ = ["FAMILIES", "POINT_GOAL_ID", "EnvError", "PointGoalEnv", "describe", "make", "make_for_run"]
+__all__ = ["FAMILIES", "POINT_DYNAMICS_ID", "POINT_GOAL_ID", "EnvError", "PointDynamicsEnv", "PointGoalEnv",
+            "describe", "make", "make_for_run"]
