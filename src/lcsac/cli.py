@@ -18,6 +18,7 @@ from lcsac.checkpoint import CheckpointError
 from lcsac.config import SB3_ALGOS, Config, ConfigError, describe_fields
 from lcsac.envs import EnvError, describe
 from lcsac.trainer import LCSAC, TrainingError
+from lcsac.use import export_command, load_for_eval, rollout_command
 
 
 class _Parser(argparse.ArgumentParser):
@@ -89,6 +90,20 @@ def build_parser() -> argparse.ArgumentParser:
     pr.add_argument("--device", default=None, help="torch device (default: the run's)")
     pr.add_argument("--env", default=None, help=ENV_HELP)
 
+    ro = sub.add_parser("rollout", help="episodes of a trained agent to look at: trajectories coloured by hidden "
+                        "task (point tasks) or an annotated GIF rendered offscreen (MuJoCo, Meta-World)")
+    ro.add_argument("run_dir", type=Path)
+    ro.add_argument("--episodes", type=int, default=10, help="episodes (default: 10)")
+    ro.add_argument("--out", type=Path, default=None,
+                    help="figure (.png) or video (.gif) path (default: RUN_DIR/rollout.png or .gif)")
+    ro.add_argument("--device", default=None, help="torch device (default: the run's)")
+    ro.add_argument("--env", default=None, help=ENV_HELP)
+
+    ex = sub.add_parser("export", help="the encoder step and the actor as one torch.export program (.pt2) "
+                        "that runs with torch alone")
+    ex.add_argument("run_dir", type=Path)
+    ex.add_argument("--out", type=Path, required=True, help="the .pt2 file to write")
+
     ev = sub.add_parser("eval", help="evaluate a run's final checkpoint; prints one JSON line")
     ev.add_argument("run_dir", type=Path)
     ev.add_argument("--episodes", type=int, default=None, help="episodes (default: the run's eval_episodes)")
@@ -99,22 +114,6 @@ def build_parser() -> argparse.ArgumentParser:
 
 ENV_HELP = ("evaluate on this environment id instead of the run's (same observation and action spaces), "
             "e.g. metaworld/reach-v3-10?test_tasks=held_out for goals never trained on")
-
-
-def _load_for_eval(args: argparse.Namespace) -> LCSAC:
-    """The run's model, its evaluation environment replaced by `--env` where one is given."""
-    from lcsac.evaluation import make_eval_env
-
-    model = LCSAC.load(args.run_dir, device=args.device)
-    if args.env:
-        own, env = model.eval_env, make_eval_env(model.config, args.env)
-        if (env.observation_space.shape, env.action_space.shape) != (own.observation_space.shape,
-                                                                     own.action_space.shape):
-            raise ConfigError(f"--env {args.env}: observations {env.observation_space.shape} and actions "
-                              f"{env.action_space.shape}, the run's are {own.observation_space.shape} and "
-                              f"{own.action_space.shape}")
-        model.eval_env = env
-    return model
 
 
 def config_from_args(args: argparse.Namespace) -> Config:
@@ -200,7 +199,7 @@ def _prepare_out(out: Path, force: bool, checkpoint_bytes: int) -> None:
 def _eval(args: argparse.Namespace) -> int:
     if args.episodes is not None and args.episodes < 1:
         raise ConfigError(f"--episodes={args.episodes}: must be >= 1")
-    model = _load_for_eval(args)
+    model = load_for_eval(args)
     print(json.dumps(model.evaluate(args.episodes)))
     return 0
 
@@ -211,7 +210,7 @@ def _probe(args: argparse.Namespace) -> int:
 
     if args.episodes < 2:
         raise ConfigError(f"--episodes={args.episodes}: the probe needs >= 2 (it fits on half, scores on half)")
-    model = _load_for_eval(args)
+    model = load_for_eval(args)
     env_id = args.env or model.config.env
     if model.agent.acting_encoder is None:
         raise ConfigError(f"{args.run_dir}: algo={model.config.algo} has no context to probe")
@@ -336,7 +335,7 @@ def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
         commands = {"train": _train, "eval": _eval, "probe": _probe, "envs": _envs, "run": _run, "plot": _plot,
-                    "summarize": _summarize, "status": _status}
+                    "summarize": _summarize, "status": _status, "rollout": rollout_command, "export": export_command}
         return commands[args.command](args)
     except (ConfigError, EnvError, CheckpointError, lock.LockError) as e:
         print(f"lcsac: error: {e}", file=sys.stderr)

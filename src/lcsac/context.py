@@ -34,6 +34,11 @@ class ContextHistory:
         self._padded_context: ContextDistribution | None = None
         self.context = np.zeros(encoder.context_dim, dtype=np.float32)
 
+    @property
+    def state(self) -> tuple[torch.Tensor, torch.Tensor] | None:
+        """The LSTM state (h, c): the l window slots [l, H] in window mode, [1, H] in episode mode."""
+        return self._state
+
     def reset(self) -> np.ndarray:
         """Forget the episode; returns c_0 (all padding, or the zero start step)."""
         self._episode.clear()

@@ -27,6 +27,7 @@ from lcsac.agent import Agent
 from lcsac.config import SB3_ALGOS, Config, ConfigError
 from lcsac.evaluation import ContextSamples, evaluate, make_eval_env
 from lcsac.logger import RunLogger
+from lcsac.policy import Policy
 from lcsac.run_state import RunState, restore_run, save_run
 
 RESUMABLE_CHANGES = ("steps", "device", "threads")  # config fields a resume may change
@@ -88,6 +89,11 @@ class LCSAC:
     def eval_history(self) -> list[dict]:
         """Every evaluation row so far (the rows of eval.csv)."""
         return self.run.eval_history
+
+    def policy(self, deterministic: bool = True) -> Policy:
+        """The agent acting step by step in a loop of your own: `reset(obs)`, `act(obs)`, `observe(reward,
+        next_obs)` (lcsac.policy); its actions are those of `evaluate`."""
+        return Policy(self.agent, deterministic)
 
     def nbytes(self) -> int:
         """About the size of one checkpoint."""

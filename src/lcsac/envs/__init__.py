@@ -17,6 +17,7 @@ Any other registered Gymnasium id with Box spaces (`Pendulum-v1`, `HalfCheetah-v
 
 from __future__ import annotations
 
+import os
 from collections.abc import Callable
 from dataclasses import dataclass
 from urllib.parse import parse_qsl
@@ -25,6 +26,10 @@ import gymnasium as gym
 
 from lcsac.envs.point_dynamics import PointDynamicsEnv
 from lcsac.envs.point_goal import PointGoalEnv
+
+# MuJoCo picks its GL backend once, when it is first imported: lcsac renders offscreen only (`lcsac
+# rollout`), so EGL unless the user chose another (MUJOCO_GL=osmesa where there is no EGL).
+os.environ.setdefault("MUJOCO_GL", "egl")
 
 POINT_GOAL_ID = "lcsac/PointGoal-v0"
 POINT_DYNAMICS_ID = "lcsac/PointDynamics-v0"

@@ -1,0 +1,156 @@
+"""`lcsac rollout`: episodes of a trained agent to look at.
+
+Point tasks (`lcsac/PointGoal-v0`, `lcsac/PointDynamics-v0`) give one picture of every episode's trajectory
+coloured by its hidden task, goals marked, so that identify-then-go (or its absence) shows at a glance.
+MuJoCo and Meta-World give a GIF rendered offscreen (MuJoCo's EGL or OSMesa backend, `MUJOCO_GL`), with the
+step, the return so far and the hidden task written on every frame.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import gymnasium as gym
+import numpy as np
+
+from lcsac.envs.point_dynamics import PointDynamicsEnv
+from lcsac.envs.point_goal import PointGoalEnv
+from lcsac.policy import Policy
+
+
+class RenderingUnavailable(RuntimeError):
+    """No OpenGL backend for offscreen rendering; the message says what to install."""
+
+
+@dataclass
+class Episode:
+    observations: list[np.ndarray] = field(default_factory=list)  # s_0 … s_T
+    rewards: list[float] = field(default_factory=list)
+    tasks: list[np.ndarray] = field(default_factory=list)  # the hidden task in force at each step
+    infos: list[dict] = field(default_factory=list)
+    frames: list[np.ndarray] = field(default_factory=list)
+
+    @property
+    def total(self) -> float:
+        return float(sum(self.rewards))
+
+
+def is_point_task(env: gym.Env) -> bool:
+    return isinstance(env.unwrapped, PointGoalEnv | PointDynamicsEnv)
+
+
+def run_episodes(policy: Policy, env: gym.Env, episodes: int, render=None) -> list[Episode]:
+    """`episodes` episodes of `policy` on `env`; `render(env)` (if given) makes a frame after every step."""
+    out = []
+    for _ in range(episodes):
+        ep = Episode()
+        obs, info = env.reset()
+        policy.reset(obs)
+        ep.observations.append(obs)
+        ep.infos.append(info)
+        if render is not None:
+            ep.frames.append(render(env))
+        done = False
+        while not done:
+            action = policy.act(obs)
+            if "hidden_task" in info:
+                ep.tasks.append(np.ravel(info["hidden_task"]))
+            obs, reward, terminated, truncated, info = env.step(action)
+            ep.observations.append(obs)
+            ep.rewards.append(float(reward))
+            ep.infos.append(info)
+            if render is not None:
+                ep.frames.append(render(env))
+            done = terminated or truncated
+            if not done:
+                policy.observe(reward, obs)
+        out.append(ep)
+    return out
+
+
+def plot_point_trajectories(episodes: list[Episode], env: gym.Env, title: str):
+    """Every episode's path from the origin, coloured by its hidden task; goals as stars."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    base = env.unwrapped
+    fig, ax = plt.subplots(figsize=(6.4, 5.2))
+    dynamics = isinstance(base, PointDynamicsEnv)
+    cmap = plt.get_cmap("hsv" if dynamics else "viridis")
+    for ep in episodes:
+        path = np.array([o[:2] for o in ep.observations])
+        if dynamics:  # colour: the hidden rotation, -180 … 180 degrees
+            value = (ep.infos[0]["angle"] + 180) / 360
+            goal = np.asarray(ep.observations[0][2:4]) if base.visible_goal else np.array([0.0, 1.0])
+        else:  # colour: which goal, by its angle on the half circle
+            goal = np.asarray(ep.infos[0]["hidden_task"])
+            value = math.atan2(goal[1], goal[0]) / math.pi
+        color = cmap(value)
+        ax.plot(path[:, 0], path[:, 1], "-", color=color, lw=1.2, alpha=0.85)
+        ax.plot(*goal, marker="*", ms=14, color=color, markeredgecolor="k")
+    ax.plot(0, 0, "ko", ms=5)
+    if not dynamics:
+        for g in base.goals:
+            ax.plot(*g, marker="*", ms=8, color="none", markeredgecolor="0.6")
+    ax.set_aspect("equal")
+    ax.set_xlabel("x")
+    ax.set_ylabel("y")
+    colour = "hidden rotation of the action (hsv: -180 to 180 degrees)" if dynamics else "hidden goal"
+    ax.set_title(f"{title}\ncolour: {colour}; stars: goals", fontsize=9)
+    fig.tight_layout()
+    return fig
+
+
+def offscreen_renderer(env: gym.Env, width: int = 320, height: int = 240):
+    """A function env -> RGB frame, from MuJoCo's offscreen renderer on the env's model and data."""
+    os.environ.setdefault("MUJOCO_GL", "egl")
+    inner = env.unwrapped
+    inner = getattr(inner, "_env", inner)  # Meta-World tasks keep the MuJoCo env inside
+    if not hasattr(inner, "model") or not hasattr(inner, "data"):
+        raise RenderingUnavailable(f"{type(inner).__name__} is not a MuJoCo environment: nothing to render")
+    try:
+        import mujoco
+
+        renderer = mujoco.Renderer(inner.model, height, width)
+    except Exception as e:  # no GL backend: the error is the backend's own
+        raise RenderingUnavailable(
+            f"no OpenGL backend for offscreen rendering (MUJOCO_GL={os.environ['MUJOCO_GL']}: "
+            f"{type(e).__name__}: {str(e).splitlines()[0] if str(e) else ''}); install EGL (Debian: libegl1 "
+            "libgl1-mesa-dri) or OSMesa (libosmesa6, then MUJOCO_GL=osmesa)") from None
+
+    def render(_env: gym.Env) -> np.ndarray:
+        renderer.update_scene(inner.data, camera=-1)
+        return renderer.render().copy()
+
+    render.close = renderer.close  # type: ignore[attr-defined]
+    return render
+
+
+def annotate(episode: Episode) -> list:
+    """The episode's frames as PIL images with the step, the return so far and the hidden task."""
+    from PIL import Image, ImageDraw
+
+    images, total = [], 0.0
+    for t, frame in enumerate(episode.frames):
+        if t > 0:
+            total += episode.rewards[t - 1]
+        image = Image.fromarray(frame)
+        draw = ImageDraw.Draw(image)
+        task = episode.infos[t].get("hidden_task")
+        task_text = "" if task is None else "task " + " ".join(f"{v:.2f}" for v in np.ravel(task))
+        draw.rectangle([0, 0, image.width, 14], fill=(0, 0, 0))
+        draw.text((3, 2), f"step {t}  return {total:.1f}  {task_text}", fill=(255, 255, 255))
+        images.append(image)
+    return images
+
+
+def write_gif(episodes: list[Episode], path: Path, fps: int = 30) -> int:
+    """All episodes' annotated frames, one after another, as one GIF; returns the number of frames."""
+    images = [image for ep in episodes for image in annotate(ep)]
+    images[0].save(path, save_all=True, append_images=images[1:], duration=round(1000 / fps), loop=0)
+    return len(images)

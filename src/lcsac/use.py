@@ -1,0 +1,70 @@
+"""The commands that use a trained agent outside training: `lcsac rollout` and `lcsac export`, and the
+loading shared by every command that evaluates a run (`eval`, `probe`, `rollout`)."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+
+import numpy as np
+
+from lcsac.config import ConfigError
+from lcsac.trainer import LCSAC
+
+
+def load_for_eval(args: argparse.Namespace) -> LCSAC:
+    """The run's model, its evaluation environment replaced by `--env` where one is given."""
+    from lcsac.evaluation import make_eval_env
+
+    model = LCSAC.load(args.run_dir, device=args.device)
+    if args.env:
+        own, env = model.eval_env, make_eval_env(model.config, args.env)
+        if (env.observation_space.shape, env.action_space.shape) != (own.observation_space.shape,
+                                                                     own.action_space.shape):
+            raise ConfigError(f"--env {args.env}: observations {env.observation_space.shape} and actions "
+                              f"{env.action_space.shape}, the run's are {own.observation_space.shape} and "
+                              f"{own.action_space.shape}")
+        model.eval_env = env
+    return model
+
+
+def rollout_command(args: argparse.Namespace) -> int:
+    from lcsac import rollout
+
+    if args.episodes < 1:
+        raise ConfigError(f"--episodes={args.episodes}: must be >= 1")
+    model = load_for_eval(args)
+    env, env_id = model.eval_env, args.env or model.config.env
+    policy = model.policy()
+    if rollout.is_point_task(env):
+        episodes = rollout.run_episodes(policy, env, args.episodes)
+        out = (args.out or args.run_dir / "rollout.png").with_suffix(".png")
+        fig = rollout.plot_point_trajectories(episodes, env, f"{env_id}, {args.run_dir.name}, step {model.step}")
+        fig.savefig(out, dpi=150)
+        print(json.dumps({"episodes": len(episodes), "return_mean": float(np.mean([e.total for e in episodes])),
+                          "figure": str(out)}))
+        return 0
+    try:
+        render = rollout.offscreen_renderer(env)
+    except rollout.RenderingUnavailable as e:
+        print(f"lcsac: cannot render {env_id}: {e}", file=sys.stderr)
+        return 1
+    episodes = rollout.run_episodes(policy, env, args.episodes, render)
+    render.close()
+    out = (args.out or args.run_dir / "rollout.gif").with_suffix(".gif")
+    frames = rollout.write_gif(episodes, out)
+    print(json.dumps({"episodes": len(episodes), "return_mean": float(np.mean([e.total for e in episodes])),
+                      "frames": frames, "video": str(out)}))
+    return 0
+
+
+def export_command(args: argparse.Namespace) -> int:
+    from lcsac.export import export_policy
+
+    model = LCSAC.load(args.run_dir, device="cpu")
+    meta = export_policy(model.agent, args.out)
+    print(json.dumps({"out": str(args.out), **{k: meta[k] for k in ("algo", "obs_dim", "act_dim", "state_shape")}}))
+    return 0
+
+

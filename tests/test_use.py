@@ -1,0 +1,168 @@
+"""Using a trained agent: the step-by-step policy, rollouts to look at, and the export that runs without lcsac."""
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+import torch
+
+from lcsac import LCSAC
+from lcsac.cli import main
+from lcsac.evaluation import evaluate, make_eval_env
+from lcsac.export import export_policy
+from lcsac.policy import PolicyUsageError
+
+
+def trained(tiny, algo, **fields):
+    model = LCSAC(tiny(algo=algo, steps=400, update_start=150, segment_batch_size=2, eval_every=10_000, **fields))
+    model.learn()
+    return model
+
+
+def policy_actions(model, episodes, seed_env=None):
+    """Actions of model.policy() on a fresh evaluation env (seeded like evaluate's)."""
+    env = seed_env or make_eval_env(model.config)
+    policy, actions = model.policy(), []
+    for _ in range(episodes):
+        obs, _ = env.reset()
+        policy.reset(obs)
+        done = False
+        while not done:
+            action = policy.act(obs)
+            actions.append(action)
+            obs, reward, terminated, truncated, _ = env.step(action)
+            done = terminated or truncated
+            if not done:
+                policy.observe(reward, obs)
+    return np.array(actions)
+
+
+@pytest.mark.parametrize("algo, mode", [("sac", "window"), ("lcsac", "window"), ("lcsac", "episode"),
+                                        ("rsac", "window")])
+def test_the_step_by_step_policy_acts_as_evaluate_does(tiny, algo, mode):
+    model = trained(tiny, algo, context_mode=mode)
+    recorded = []
+    act = model.agent.act
+
+    def recording(obs, context, deterministic=False):
+        a = act(obs, context, deterministic)
+        recorded.append(a)
+        return a
+
+    model.agent.act = recording
+    evaluate(model.agent, make_eval_env(model.config), episodes=3)
+    model.agent.act = act
+    ours = policy_actions(model, 3)
+    assert len(ours) == 150
+    np.testing.assert_array_equal(ours, np.array(recorded))
+
+
+def test_misuse_is_refused_with_a_message(tiny):
+    policy = trained(tiny, "lcsac").policy()
+    with pytest.raises(PolicyUsageError, match="before reset"):
+        policy.act(np.zeros(2))
+    policy.reset(np.zeros(2, np.float32))
+    with pytest.raises(PolicyUsageError, match="before act"):
+        policy.observe(0.0, np.zeros(2))
+    policy.act(np.zeros(2, np.float32))
+    with pytest.raises(PolicyUsageError, match="twice without observe"):
+        policy.act(np.zeros(2, np.float32))
+    with pytest.raises(PolicyUsageError, match=r"shape \(3,\), this agent takes \(2,\)"):
+        policy.observe(-1.0, np.zeros(3))
+    with pytest.raises(PolicyUsageError, match="finite"):
+        policy.observe(float("nan"), np.zeros(2))
+    policy.observe(-1.0, np.ones(2))
+    with pytest.raises(PolicyUsageError, match="differs from the observation"):
+        policy.act(np.zeros(2))  # not the observation it was told about
+    policy.act(np.ones(2))
+
+
+def test_rollout_picture_has_one_trajectory_per_episode(tiny, tmp_path, capsys):
+    model = LCSAC(tiny(steps=300, update_start=150, eval_every=10_000))
+    model.learn(out=tmp_path / "run")
+    from lcsac import rollout
+
+    episodes = rollout.run_episodes(model.policy(), model.eval_env, 4)
+    fig = rollout.plot_point_trajectories(episodes, model.eval_env, "t")
+    paths = [line for line in fig.axes[0].lines if len(line.get_xdata()) > 1]
+    assert len(paths) == 4
+    for line, ep in zip(paths, episodes, strict=True):
+        np.testing.assert_allclose(line.get_xydata(), np.array([o[:2] for o in ep.observations]))
+        assert len(line.get_xdata()) == 51  # the start and 50 steps
+    assert main(["rollout", str(tmp_path / "run"), "--episodes", "3"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["episodes"] == 3 and (tmp_path / "run" / "rollout.png").stat().st_size > 10_000
+
+
+def test_mujoco_rollout_writes_a_video_with_one_frame_per_step(tiny, tmp_path, capsys):
+    run = tmp_path / "hc"
+    LCSAC(tiny(algo="sac", env="HalfCheetah-v5", steps=30, update_start=1000, max_episode_steps=10,
+               eval_every=10_000, eval_episodes=1)).learn(out=run)
+    code = main(["rollout", str(run), "--episodes", "2"])
+    captured = capsys.readouterr()
+    if code == 1 and "no OpenGL backend" in captured.err:
+        assert captured.err.count("\n") == 1  # one line, not a traceback
+        pytest.skip(captured.err.strip())
+    assert code == 0, captured.err
+    from PIL import Image
+
+    with Image.open(run / "rollout.gif") as gif:
+        assert gif.n_frames == 2 * 11  # each episode: its start and 10 steps
+    assert json.loads(captured.out)["frames"] == 22
+
+
+EXPORTED = """
+import json, sys
+sys.modules["lcsac"] = None  # lcsac cannot be imported here
+import torch
+extra = {"lcsac.json": ""}
+program = torch.export.load(sys.argv[1], extra_files=extra)
+meta = json.loads(extra["lcsac.json"])
+policy = program.module()
+steps = json.load(open(sys.argv[2]))
+h = c = torch.zeros(1, *meta["state_shape"])
+prev = torch.zeros(1, meta["obs_dim"] + meta["act_dim"] + 1)
+actions = []
+for step in steps:
+    first = torch.tensor([step["first"]])
+    action, h, c = policy(torch.tensor([step["obs"]]), prev, h, c, first)
+    actions.append(action[0].tolist())
+    prev = torch.tensor([step["obs"] + action[0].tolist() + [step["reward"]]])
+print(json.dumps(actions))
+"""
+
+
+@pytest.mark.parametrize("algo, mode", [("lcsac", "window"), ("lcsac", "episode"), ("rsac", "window"),
+                                        ("sac", "window")])
+def test_the_export_runs_without_lcsac_and_gives_the_same_actions(tiny, tmp_path, algo, mode):
+    model = trained(tiny, algo, context_mode=mode)
+    export_policy(model.agent, tmp_path / "policy.pt2")
+    env, policy, steps, expected = make_eval_env(model.config), model.policy(), [], []
+    for _ in range(2):
+        obs, _ = env.reset()
+        policy.reset(obs)
+        first, done = True, False
+        while not done:
+            action = policy.act(obs)
+            expected.append(action)
+            next_obs, reward, terminated, truncated, _ = env.step(action)
+            steps.append({"obs": obs.tolist(), "reward": float(reward), "first": first})
+            done, first = terminated or truncated, False
+            if not done:
+                policy.observe(reward, next_obs)
+            obs = next_obs
+    (tmp_path / "steps.json").write_text(json.dumps(steps))
+    (tmp_path / "run.py").write_text(EXPORTED)
+    result = subprocess.run([sys.executable, str(tmp_path / "run.py"), str(tmp_path / "policy.pt2"),
+                             str(tmp_path / "steps.json")], capture_output=True, text=True, cwd=tmp_path)
+    assert result.returncode == 0, result.stderr
+    np.testing.assert_allclose(np.array(json.loads(result.stdout)), np.array(expected), atol=1e-6)
+
+
+def test_policy_runs_on_cuda_where_there_is_one(tiny):
+    if not torch.cuda.is_available():
+        pytest.skip("no CUDA device here")
+    model = trained(tiny, "lcsac", device="cuda")
+    assert policy_actions(model, 1).shape == (50, 2)
