@@ -18,7 +18,7 @@ ROOT = Path(__file__).resolve().parents[1]
 def test_every_experiment_file_expands_to_the_runs_it_names():
     expected = {"fig5_mujoco": 4 * 5 * 5, "fig6_metaworld": 4 * 2 * 5, "fig7_context_type": 4 * 5,
                 "fig8_buffer_size": 2 * 5, "fig9_context_update_every": 3 * 5, "fig10_beta_critic": 3 * 5,
-                "fig11_dim_window": 4 * 5, "nonstationary": 4 * 2 * 5, "pointgoal": 5 * 5 + 3,
+                "fig11_dim_window": 4 * 5, "nonstationary": 4 * 2 * 5, "pointgoal": 6 * 5 + 3,
                 "metaworld_hidden_goal": 2 * 3 * 3}
     for name, count in expected.items():
         runs = experiments.expand(experiments.load(ROOT / "experiments" / f"{name}.yaml"))
@@ -66,7 +66,7 @@ def test_local_runner_completes_skips_and_resumes(tmp_path, capsys):
 
     assert main(["run", str(grid), "--out", str(out), "--workers", "2"]) == 0
     counts = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
-    assert counts == {"runs": 4, "trained": 3, "resumed": 1, "skipped": 0, "out": str(out)}
+    assert counts == {"runs": 4, "trained": 3, "resumed": 1, "skipped": 0, "failed": 0, "busy": 0, "out": str(out)}
     for r in runs:
         rows = list(csv.DictReader((out / r.path / "eval.csv").open()))
         assert [int(row["step"]) for row in rows] == [0, 150, 300]
