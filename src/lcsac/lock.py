@@ -92,9 +92,13 @@ class DirectoryLock:
             held._depth += 1
             return held
         self._made = not self.directory.exists()  # removed again at release if nothing else was written
-        self.directory.mkdir(parents=True, exist_ok=True)
         for _ in range(3):
-            if self._create():
+            try:
+                self.directory.mkdir(parents=True, exist_ok=True)
+                created = self._create()
+            except OSError as e:
+                raise LockError(f"{self.directory}: cannot write there ({e.strerror or e})") from None
+            if created:
                 break
             holder = read_holder(self.directory)
             if holder is None:  # vanished, or being written: try again
