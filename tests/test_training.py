@@ -61,3 +61,22 @@ def test_freeze_encoder_never_changes_the_encoder(tiny):
     model.learn()
     for k, v in model.agent.encoder.state_dict().items():
         assert torch.equal(v, before[k])
+
+
+def test_a_dead_context_shows_in_train_csv_and_is_warned_about_once(tiny, tmp_path, capsys):
+    model = LCSAC(tiny(steps=600))
+    with torch.no_grad():
+        model.agent.encoder.mu.bias += 50.0  # tanh at +1 everywhere: no gradient brings it back
+    model.learn(out=tmp_path / "run")
+    err = capsys.readouterr().err
+    assert err.count("the context looks dead") == 1
+    with (tmp_path / "run" / "train.csv").open() as f:
+        rows = [r for r in csv.DictReader(f) if r["saturated"]]
+    assert rows and all(float(r["saturated"]) > 0.99 and float(r["context_std"]) < 1e-3 for r in rows)
+
+    healthy = LCSAC(tiny(steps=600, seed=1))
+    healthy.learn(out=tmp_path / "healthy")
+    assert "the context looks dead" not in capsys.readouterr().err
+    with (tmp_path / "healthy" / "train.csv").open() as f:
+        rows = [r for r in csv.DictReader(f) if r["context_std"]]
+    assert rows and float(rows[-1]["context_std"]) > 2e-3  # small at this size, but alive

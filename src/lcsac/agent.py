@@ -69,11 +69,28 @@ class Agent:
     def stat_columns(self) -> list[str]:
         """The names of the statistics its updates return (train.csv's columns), in order."""
         columns = list(SAC.STATS)
+        if self.rsac is not None:
+            columns += self.spread_columns
         if self.objective is not None:
             columns += self.objective.columns
             columns += ["loss_kl"] if self.config.beta_kl > 0 else []
             columns += ["loss_critic_encoder"] if self.config.beta_critic > 0 else []
+            columns += self.spread_columns
         return columns
+
+    @property
+    def spread_columns(self) -> list[str]:
+        """How much the contexts of an update vary (`probe.context_spread`): a dead encoder shows here."""
+        encoder = self.acting_encoder
+        return ["context_std", "saturated"] if encoder is not None and encoder.squash else ["context_std"]
+
+    def spread(self, contexts: Tensor) -> dict[str, Tensor]:
+        """context_std (per-dimension std over the batch, mean over dimensions) and saturated (|c| > 0.99)."""
+        c = contexts.detach().reshape(-1, contexts.shape[-1])
+        stats = {"context_std": c.std(0).mean()}
+        if "saturated" in self.spread_columns:
+            stats["saturated"] = (c.abs() > 0.99).float().mean()
+        return stats
 
     # ------------------------------------------------------------------ acting
     @property
@@ -117,7 +134,8 @@ class Agent:
         order the steps would draw them one by one. rsac: each step on its own batch of D_c segments.
         """
         if self.rsac is not None:
-            return [self.rsac.update(self.segment_tensors(self.sample_segments())) for _ in range(updates)]
+            return [self.rsac.update(self.segment_tensors(self.sample_segments()), self.spread)
+                    for _ in range(updates)]
         size = self.config.batch_size
         slots = self.rl_buffer.sample_slots(updates * size, self.rng).reshape(updates, size)
         b = self.rl_buffer.batch(slots)
@@ -224,6 +242,7 @@ class Agent:
         context = dist.sample()
 
         loss, stats = self.objective.loss(context, seq, valid, position)  # L_CP, or what replaces it
+        stats.update(self.spread(dist.mu))
 
         if cfg.beta_critic > 0:  # L_critic with encoder contexts, so its gradient reaches ω
             c_t = context[:, -1] if cfg.anchors == "last" else context[rows, anchor]

@@ -112,8 +112,9 @@ class RecurrentSAC:
         q_pi = sac.critic(obs, c_q, act).min(dim=0).values
         return masked_mean(sac.alpha * log_pi - q_pi, _flat(seg.valid).float()), log_pi, q_pi
 
-    def update(self, seg) -> dict[str, Tensor]:
-        """One SAC step on a batch of segments (tensors shaped as `buffers.SegmentBatch`)."""
+    def update(self, seg, spread=None) -> dict[str, Tensor]:
+        """One SAC step on a batch of segments (tensors shaped as `buffers.SegmentBatch`); `spread(contexts)`
+        (optional) adds statistics of the actor encoder's contexts on the valid steps."""
         sac, mask = self.sac, _flat(seg.valid).float()
         c_pi = self.contexts(self.actor_encoder, seg.seq, seg.position)  # c_{t0} … c_{t0+L}, with gradient
 
@@ -140,5 +141,8 @@ class RecurrentSAC:
         with torch.no_grad():
             kernels.lerp_(list(self.encoders["critic_target"].parameters()),
                           list(self.encoders["critic"].parameters()), sac.tau)
-        return {"loss_q": loss_q.detach(), "loss_pi": loss_pi.detach(), "alpha": sac.alpha,
-                "q_mean": masked_mean(q_pi.detach(), mask), "entropy": -masked_mean(log_pi.detach(), mask)}
+        stats = {"loss_q": loss_q.detach(), "loss_pi": loss_pi.detach(), "alpha": sac.alpha,
+                 "q_mean": masked_mean(q_pi.detach(), mask), "entropy": -masked_mean(log_pi.detach(), mask)}
+        if spread is not None:
+            stats.update(spread(_flat(c_pi[:, :-1])[mask.bool()]))
+        return stats

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import os
 import signal
+import sys
 import threading
 import time
 from pathlib import Path
@@ -31,6 +32,7 @@ from lcsac.policy import Policy
 from lcsac.run_state import RunState, restore_run, save_run
 
 RESUMABLE_CHANGES = ("steps", "device", "threads")  # config fields a resume may change
+DEAD_SATURATED, DEAD_STD = 0.95, 1e-3  # a context this saturated, or with this little spread, is dead
 
 
 class TrainingError(RuntimeError):
@@ -76,6 +78,7 @@ class LCSAC:
         self.history = self.agent.history(training=True)
         self.run = RunState(next_checkpoint=cfg.checkpoint_every)  # everything a checkpoint's meta holds
         self.interrupted = False  # the last `learn` stopped early on a signal
+        self._warned_dead = False
         self._stop = threading.Event()
         self._start = time.perf_counter()
 
@@ -249,8 +252,20 @@ class LCSAC:
         row["episode_return"] = float(np.mean(run.episode_returns)) if run.episode_returns else None
         row["steps_per_s"] = run.step / max(self._wall(), 1e-9)
         logger.train_row(run.step, row)
+        self._warn_if_dead(row)
         run.stats.clear()
         run.episode_returns.clear()
+
+    def _warn_if_dead(self, row: dict) -> None:
+        """Once a run: say so when the context has died (every entry at ±1, or no spread left), so that
+        nobody finds out at the end; it is then SAC with constant inputs."""
+        saturated, std = row.get("saturated"), row.get("context_std")
+        dead = (saturated is not None and saturated > DEAD_SATURATED) or (std is not None and std < DEAD_STD)
+        if dead and not self._warned_dead:
+            self._warned_dead = True
+            print(f"lcsac: warning: step {self.step}: the context looks dead (saturated {saturated}, context_std "
+                  f"{std:.2g}): the actor and critics get near-constant inputs; see README, 'A tanh context can "
+                  "die'", file=sys.stderr)
 
     def _start_logging(self, out: Path) -> RunLogger:
         out.mkdir(parents=True, exist_ok=True)
