@@ -74,3 +74,24 @@ def test_a_bfloat16_encoder_update_learns_like_the_float32_one():
     assert np.mean(acc16[-10:]) > 10 / 64
     assert abs(np.mean(loss16[-10:]) - np.mean(loss32[-10:])) < 0.3
     assert loss16[0] != loss32[0]  # it really ran in another precision
+
+
+def test_input_normalisation_uses_d_c_statistics_and_keeps_acting_and_training_one_protocol(tiny, tmp_path):
+    from lcsac.trainer import LCSAC as Model
+
+    model = Model(tiny(steps=700, encoder_input_norm=True, context_update_every=300, refresh_contexts=True))
+    model.learn(out=tmp_path / "run")
+    enc, dc = model.agent.encoder, model.agent.context_buffer
+    stored = dc.transition[:600]  # the statistics were set before the last burst, at step 600
+    np.testing.assert_allclose(enc.input_mean.numpy(), stored.mean(0), atol=1e-5)
+    np.testing.assert_allclose(enc.input_std.numpy(), np.maximum(stored.std(0, ddof=1), 1e-2), rtol=1e-4)
+    assert enc.input_std[-1] < 1.0  # rewards of -3 to 0: their std is below 1
+    # saved with the weights: a loaded model acts with the same statistics
+    loaded = Model.load(tmp_path / "run")
+    torch.testing.assert_close(loaded.agent.encoder.input_mean, enc.input_mean)
+    # D_rl's contexts were refreshed with these statistics: recomputing one window gives the stored context
+    slot = np.array([650])
+    with torch.no_grad():
+        seq = torch.as_tensor(dc.windows(slot, model.config.window, 1, "window").seq[:, : model.config.window])
+        c = enc(seq)[0].mu[:, -1].numpy()
+    np.testing.assert_allclose(model.agent.rl_buffer.context[slot], c, atol=1e-5)

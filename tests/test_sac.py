@@ -2,7 +2,7 @@ import numpy as np
 import torch
 
 from lcsac import LCSAC
-from lcsac.sac import SAC, Batch
+from lcsac.sac import SAC, Batch, TwinCritic
 
 
 def make_sac(context_dim=3, **kw) -> SAC:
@@ -93,3 +93,18 @@ def test_a_burst_of_updates_equals_the_same_updates_one_by_one(tiny):
                     strict=True):
         torch.testing.assert_close(p, q, atol=1e-6, rtol=0)
     assert models[0].agent.rng.integers(10**9) == models[1].agent.rng.integers(10**9)
+
+
+def test_critic_layer_norm_normalises_each_hidden_layer_per_critic():
+    critic = TwinCritic(5, [8, 8], layer_norm=True)
+    seen = []
+    for norm in critic.norms:
+        norm.register_forward_hook(lambda m, i, out: seen.append(out.detach()))
+    with torch.no_grad():
+        critic.norms[0].weight[1] *= 3.0  # critic 2's gain: its own parameters
+        q = critic(torch.randn(64, 3), torch.zeros(64, 0), torch.randn(64, 2))
+    assert q.shape == (2, 64)
+    first = seen[0]
+    torch.testing.assert_close(first[0].mean(-1), torch.zeros(64), atol=1e-5, rtol=0)
+    torch.testing.assert_close(first[0].std(-1, unbiased=False), torch.ones(64), atol=1e-3, rtol=0)
+    torch.testing.assert_close(first[1].std(-1, unbiased=False), 3 * torch.ones(64), atol=3e-3, rtol=0)

@@ -38,7 +38,8 @@ class Agent:
 
         self.sac = SAC(self.obs_dim, self.act_dim, self.context_dim, action_space.low, action_space.high,
                        hidden_sizes=cfg.hidden_sizes, lr=cfg.lr, gamma=cfg.gamma, tau=cfg.tau,
-                       alpha=cfg.alpha, autotune_alpha=cfg.autotune_alpha).to(self.device)
+                       alpha=cfg.alpha, autotune_alpha=cfg.autotune_alpha,
+                       critic_layer_norm=cfg.critic_layer_norm).to(self.device)
         transition_dim = self.obs_dim + self.act_dim + 1
         self.rsac: RecurrentSAC | None = None
         self.rl_buffer: RLBuffer | None = None
@@ -47,8 +48,8 @@ class Agent:
                                      squash=cfg.context_squash == "tanh",
                                      separate_critics=cfg.critic_encoder == "separate", lr=cfg.lr).to(self.device)
         else:
-            self._sac_update = (FusedUpdate(self.sac, compile=cfg.compile) if cfg.sac_update == "fused"
-                                else self.sac.update)
+            fused = cfg.sac_update == "fused" and not cfg.critic_layer_norm  # its gradients are Linear-ReLU only
+            self._sac_update = FusedUpdate(self.sac, compile=cfg.compile) if fused else self.sac.update
             self.rl_buffer = RLBuffer(cfg.buffer_size, self.obs_dim, self.act_dim, self.context_dim)
 
         self.encoder: ContextEncoder | None = None
@@ -58,7 +59,8 @@ class Agent:
         if cfg.uses_context:
             self.encoder = ContextEncoder(transition_dim, cfg.context_dim, cfg.encoder_hidden,
                                           probabilistic=cfg.context_type == "probabilistic",
-                                          squash=cfg.context_squash == "tanh").to(self.device)
+                                          squash=cfg.context_squash == "tanh",
+                                          normalize=cfg.encoder_input_norm).to(self.device)
             objective = objectives.build(cfg, self.obs_dim, self.act_dim).to(self.device)
             self.objective = objective
             self.encoder_parameters = [*self.encoder.parameters(), *objective.parameters()]
@@ -214,6 +216,13 @@ class Agent:
             for row, (a, b) in enumerate(zip(begin, stop, strict=True)):
                 rl.context[slots[a:b]] = mu[row, : b - a]
                 rl.next_context[slots[a:b]] = mu[row, 1 : b - a + 1]
+
+    def update_input_statistics(self) -> None:
+        """With `encoder_input_norm`: the encoder's input statistics from everything D_c holds now (before a
+        burst; contexts are refreshed after it, so acting and D_rl always use one set)."""
+        if self.encoder is not None and self.encoder.normalize and len(self.context_buffer):
+            stored = self.context_buffer.transition[: len(self.context_buffer)]
+            self.encoder.set_input_statistics(self._tensor(stored))
 
     def update_encoder(self, windows: WindowBatch | None = None) -> dict[str, Tensor]:
         """Phase 3: one step on J_q(ω) = L_CP + β1·L_critic + β2·KL(q(c|e) ‖ N(0, I)) (eq. 5)."""

@@ -119,6 +119,10 @@ class Config:
                                   "acting and the SAC contexts stay float32",
                                   choices=("float32", "bfloat16"))
     context_batch_size: int = _opt(128, "N: windows per encoder update (InfoNCE batch)", low=2)
+    encoder_input_norm: bool = _opt(False, "standardise the encoder's inputs (s, a, r) by their mean and std "
+                                    "over D_c, set before every encoder burst (LC-SAC)")
+    critic_layer_norm: bool = _opt(False, "LayerNorm after every hidden layer of the critics (as RLPD and BRO); "
+                                   "runs the autograd SAC update")
 
     # --- recurrent SAC (algo=rsac; the encoders use context_dim, encoder_hidden, context_squash) ---
     segment_length: int = _opt(64, "rsac: L, env steps per training segment (masked past the episode end)", low=1)
@@ -170,6 +174,9 @@ class Config:
             if self.encoder_objective == "reward" and self.anchors != "last":
                 errors.append("encoder_objective=reward (the default) decodes from one context per window: needs "
                               "anchors=last; anchors=all is for encoder_objective=infonce")
+            if self.encoder_input_norm and not self.uses_context:
+                errors.append(f"encoder_input_norm=True: only LC-SAC's encoder (algo=lcsac) has input statistics; "
+                              f"algo={self.algo}")
             if self.beta_kl > 0 and self.context_type != "probabilistic":
                 errors.append(f"beta_kl={self.beta_kl}: the KL term needs context_type=probabilistic")
         if errors:

@@ -51,14 +51,28 @@ class EnsembleLinear(nn.Module):
         return torch.baddbmm(self.bias, x, self.weight)
 
 
-class TwinCritic(nn.Module):
-    """Q_φ1, Q_φ2 (s, a, c) as one ensemble; returns [2, B]."""
+class EnsembleLayerNorm(nn.Module):
+    """LayerNorm over the features of each of `n` members, each with its own gain and bias."""
 
-    def __init__(self, in_dim: int, hidden_sizes: list[int], n: int = 2) -> None:
+    def __init__(self, n: int, dim: int) -> None:
+        super().__init__()
+        self.weight = nn.Parameter(torch.ones(n, 1, dim))
+        self.bias = nn.Parameter(torch.zeros(n, 1, dim))
+
+    def forward(self, x: Tensor) -> Tensor:
+        return torch.nn.functional.layer_norm(x, x.shape[-1:]) * self.weight + self.bias
+
+
+class TwinCritic(nn.Module):
+    """Q_φ1, Q_φ2 (s, a, c) as one ensemble; returns [2, B]. With `layer_norm`, each hidden layer is
+    Linear → LayerNorm → ReLU (RLPD, BRO: it keeps Q estimates from running away)."""
+
+    def __init__(self, in_dim: int, hidden_sizes: list[int], n: int = 2, layer_norm: bool = False) -> None:
         super().__init__()
         sizes = [in_dim, *hidden_sizes, 1]
         pairs = zip(sizes[:-1], sizes[1:], strict=True)
         self.layers = nn.ModuleList(EnsembleLinear(n, a, b) for a, b in pairs)
+        self.norms = nn.ModuleList(EnsembleLayerNorm(n, h) for h in hidden_sizes) if layer_norm else None
         self.n = n
 
     def forward(self, obs: Tensor, context: Tensor, act: Tensor) -> Tensor:
@@ -67,8 +81,9 @@ class TwinCritic(nn.Module):
             x = torch.cat([obs.expand(self.n, -1, -1), context, act.expand(self.n, -1, -1)], dim=-1)
         else:
             x = torch.cat([obs, context, act], dim=-1).expand(self.n, -1, -1)
-        for layer in self.layers[:-1]:
-            x = torch.relu(layer(x))
+        for i, layer in enumerate(self.layers[:-1]):
+            x = layer(x)
+            x = torch.relu(self.norms[i](x) if self.norms is not None else x)
         return self.layers[-1](x).squeeze(-1)
 
 
@@ -117,13 +132,13 @@ class SAC(nn.Module):
 
     def __init__(self, obs_dim: int, act_dim: int, context_dim: int, act_low, act_high, *,
                  hidden_sizes: list[int], lr: float, gamma: float, tau: float, alpha: float,
-                 autotune_alpha: bool) -> None:
+                 autotune_alpha: bool, critic_layer_norm: bool = False) -> None:
         super().__init__()
         low = torch.as_tensor(act_low, dtype=torch.float32)
         high = torch.as_tensor(act_high, dtype=torch.float32)
         self.actor = Actor(obs_dim + context_dim, act_dim, hidden_sizes, low, high)
-        self.critic = TwinCritic(obs_dim + context_dim + act_dim, hidden_sizes)
-        self.critic_target = TwinCritic(obs_dim + context_dim + act_dim, hidden_sizes)
+        self.critic = TwinCritic(obs_dim + context_dim + act_dim, hidden_sizes, layer_norm=critic_layer_norm)
+        self.critic_target = TwinCritic(obs_dim + context_dim + act_dim, hidden_sizes, layer_norm=critic_layer_norm)
         self.critic_target.load_state_dict(self.critic.state_dict())
         self.critic_target.requires_grad_(False)
         self.gamma, self.tau, self.autotune = gamma, tau, autotune_alpha

@@ -205,6 +205,7 @@ class LCSAC:
     def _train_encoder(self, updates: int) -> None:
         """A burst of encoder updates; then D_rl's contexts (with `refresh_contexts`) and the context in
         hand are recomputed, so that SAC learns from and acts with the encoder as it now is."""
+        self.agent.update_input_statistics()
         self._collect([self.agent.update_encoder() for _ in range(updates)])
         if self.config.refresh_contexts:
             self.agent.refresh_contexts()
