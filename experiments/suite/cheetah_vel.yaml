@@ -1,0 +1,13 @@
+# The hidden-task suite (issue 18): cheetah-vel with PEARL's 200-step episodes, a hidden target velocity.
+name: suite_cheetah_vel
+steps: 300000
+eval_every: 10000
+seeds: 3
+base: {eval_episodes: 20, checkpoint_every: 25000, max_episode_steps: 200}
+envs: [metarl/cheetah-vel-v5]
+variants:
+  oracle: {algo: sac, env_options: reveal=true}
+  SAC: {algo: sac}
+  LC-SAC: {algo: lcsac}
+  rsac: {algo: rsac}
+  SAC-history-3: {algo: sac, history_length: 3}

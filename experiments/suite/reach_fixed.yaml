@@ -1,0 +1,15 @@
+# The hidden-task suite (issue 18): Meta-World reach with the object start fixed, so that nothing in the
+# observation names the goal. Afterwards evaluate every final run on held-out goals:
+#   lcsac eval RUN --episodes 40 --env "metaworld/reach-v3-10?object=fixed&test_tasks=held_out"
+name: suite_reach_fixed
+steps: 150000
+eval_every: 10000
+seeds: 3
+base: {eval_episodes: 20, checkpoint_every: 25000}
+envs: ["metaworld/reach-v3-10?object=fixed"]
+variants:
+  oracle: {algo: sac, env_options: reveal=true}
+  SAC: {algo: sac}
+  LC-SAC: {algo: lcsac}
+  rsac: {algo: rsac}
+  SAC-history-3: {algo: sac, history_length: 3}
