@@ -180,3 +180,14 @@ def test_rsac_config_builds_no_d_rl_and_probes_its_actor_encoder(tiny):
     assert set(model.agent.state_dict()) >= {"sac", "rsac_encoders", "q_optimizer", "pi_optimizer"}
     with pytest.raises(Exception, match="critic_encoder"):
         Config(algo="rsac", critic_encoder="three")
+
+
+def test_a_short_rsac_run_improves_on_the_untrained_policy(tiny):
+    """Learning happens through the segment losses (the 50k-step PointGoal study shows how far: README)."""
+    model = LCSAC(tiny(algo="rsac", steps=3000, update_start=500, eval_every=3000, eval_episodes=20,
+                       hidden_sizes=[64, 64], lr=1e-3, segment_batch_size=4))
+    rows = model.learn()
+    first, last = rows[0]["return_mean"], rows[-1]["return_mean"]
+    # untrained: about -46 to -50; the best memoryless policy about -39 in expectation
+    assert last > first + 3.0 and last > -42.0, (first, last)
+    assert rows[-1]["probe_r2"] > 0.1  # its actor encoder has begun to carry the goal
