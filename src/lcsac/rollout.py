@@ -123,12 +123,30 @@ def offscreen_renderer(env: gym.Env, width: int = 320, height: int = 240):
             f"{type(e).__name__}: {str(e).splitlines()[0] if str(e) else ''}); install EGL (Debian: libegl1 "
             "libgl1-mesa-dri) or OSMesa (libosmesa6, then MUJOCO_GL=osmesa)") from None
 
+    camera = _camera(mujoco, inner.model)
+
+    flip = isinstance(camera, str)  # Meta-World's scene cameras look at the table upside down
+
     def render(_env: gym.Env) -> np.ndarray:
-        renderer.update_scene(inner.data, camera=-1)
-        return renderer.render().copy()
+        renderer.update_scene(inner.data, camera=camera)
+        frame = renderer.render()
+        return (frame[::-1] if flip else frame).copy()
 
     render.close = renderer.close  # type: ignore[attr-defined]
     return render
+
+
+def _camera(mujoco, model):
+    """A named scene camera where the model has one (Meta-World's `corner`), else one that follows the
+    robot's root body (MuJoCo locomotion: the agent stays in the picture as it runs)."""
+    for name in ("corner", "corner2", "corner3"):
+        if mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_CAMERA, name) >= 0:
+            return name
+    camera = mujoco.MjvCamera()
+    camera.type = mujoco.mjtCamera.mjCAMERA_TRACKING
+    camera.trackbodyid = 1 if model.nbody > 1 else 0
+    camera.distance, camera.elevation, camera.azimuth = 1.2 * model.stat.extent, -20.0, 90.0
+    return camera
 
 
 def annotate(episode: Episode) -> list:
