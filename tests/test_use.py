@@ -166,3 +166,20 @@ def test_policy_runs_on_cuda_where_there_is_one(tiny):
         pytest.skip("no CUDA device here")
     model = trained(tiny, "lcsac", device="cuda")
     assert policy_actions(model, 1).shape == (50, 2)
+
+
+def test_without_a_gl_backend_rollout_says_so_in_one_line(tiny, tmp_path, capsys, monkeypatch):
+    import mujoco
+
+    run = tmp_path / "hc"
+    LCSAC(tiny(algo="sac", env="HalfCheetah-v5", steps=20, update_start=1000, max_episode_steps=10,
+               eval_every=10_000, eval_episodes=1)).learn(out=run)
+
+    def no_gl(*args, **kwargs):
+        raise RuntimeError("Failed to initialize OpenGL")
+
+    monkeypatch.setattr(mujoco, "Renderer", no_gl)
+    assert main(["rollout", str(run), "--episodes", "1"]) == 1
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "no OpenGL backend" in err and "libosmesa6" in err
+    assert not (run / "rollout.gif").exists()
