@@ -107,6 +107,22 @@ def test_probe_prints_the_probe_and_the_spread_and_draws_the_contexts(tmp_path, 
     assert main(["probe", str(sac)]) == 2 and "no context" in capsys.readouterr().err
 
 
+def test_probe_floor_is_a_frozen_random_encoder_on_the_same_episodes(tmp_path, capsys):
+    run, sac = tmp_path / "run", tmp_path / "sac"
+    assert main(["train", "--steps", "300", "--out", str(run), "--quiet", *TINY_SET]) == 0
+    assert main(["train", "--algo", "sac", "--steps", "150", "--out", str(sac), "--quiet", *TINY_SET]) == 0
+    capsys.readouterr()
+    rows = []
+    for target in (run, run, sac):
+        assert main(["probe", str(target), "--episodes", "6", "--floor", "--out", str(tmp_path / "c.png")]) == 0
+        rows.append(json.loads(capsys.readouterr().out))
+    assert -1.0 <= rows[0]["probe_floor"] <= 1.0 and rows[0]["probe_floor"] != rows[0]["probe_r2"]
+    assert rows[1] == rows[0]  # the floor encoder is fixed by the run's seed
+    assert rows[2]["probe_r2"] is None and -1.0 <= rows[2]["probe_floor"] <= 1.0  # SAC: the floor alone
+    without = main(["probe", str(run), "--episodes", "6", "--out", str(tmp_path / "d.png")])
+    assert without == 0 and "probe_floor" not in json.loads(capsys.readouterr().out)
+
+
 def test_eval_on_another_env_id_with_the_same_spaces(tmp_path, capsys):
     run = tmp_path / "run"
     assert main(["train", "--algo", "sac", "--steps", "150", "--out", str(run), "--quiet", *TINY_SET]) == 0

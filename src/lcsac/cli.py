@@ -89,6 +89,8 @@ def build_parser() -> argparse.ArgumentParser:
     pr.add_argument("--out", type=Path, default=None, help="figure path (default: RUN_DIR/contexts.png)")
     pr.add_argument("--device", default=None, help="torch device (default: the run's)")
     pr.add_argument("--env", default=None, help=ENV_HELP)
+    pr.add_argument("--floor", action="store_true", help="also probe a frozen random encoder fed the same "
+                    "episodes (probe_floor): what the task gives away untrained")
 
     ro = sub.add_parser("rollout", help="episodes of a trained agent to look at: trajectories coloured by hidden "
                         "task (point tasks) or an annotated GIF rendered offscreen (MuJoCo, Meta-World)")
@@ -205,27 +207,39 @@ def _eval(args: argparse.Namespace) -> int:
 
 
 def _probe(args: argparse.Namespace) -> int:
+    import torch
+
+    from lcsac.encoder import ContextEncoder
     from lcsac.evaluation import ContextSamples
     from lcsac.probe import context_spread, plot_contexts
 
     if args.episodes < 2:
         raise ConfigError(f"--episodes={args.episodes}: the probe needs >= 2 (it fits on half, scores on half)")
     model = load_for_eval(args)
-    env_id = args.env or model.config.env
-    if model.agent.acting_encoder is None:
-        raise ConfigError(f"{args.run_dir}: algo={model.config.algo} has no context to probe")
+    env_id, cfg, agent = args.env or model.config.env, model.config, model.agent
+    if agent.acting_encoder is None and not args.floor:
+        raise ConfigError(f"{args.run_dir}: algo={cfg.algo} has no context to probe (--floor still gives "
+                          "a random encoder's probe on its episodes)")
     samples = ContextSamples()
+    if args.floor:  # a frozen random encoder of the run's encoder shape, fixed by the run's seed
+        torch.manual_seed(cfg.seed + 7)
+        samples.floor = ContextEncoder(agent.obs_dim + agent.act_dim + 1, cfg.context_dim, cfg.encoder_hidden,
+                                       squash=cfg.context_squash == "tanh").to(agent.device)
     result = model.evaluate(args.episodes, samples)
-    if not samples.contexts:
+    if not samples.tasks:
         raise ConfigError(f"{env_id}: reports no info['hidden_task'], so there is nothing to probe")
+    floor = {"probe_floor": samples.floor_r2()} if args.floor else {}
+    if agent.acting_encoder is None:
+        print(json.dumps({"step": model.step, "episodes": args.episodes, **result, **floor}))
+        return 0
     contexts, tasks, _ = samples.arrays()
     out = args.out or args.run_dir / "contexts.png"
     title = f"{env_id}, {args.run_dir.name}, step {model.step}: probe_r2 = {result['probe_r2']}"
     fig = plot_contexts(contexts, tasks, title)
     fig.savefig(out.with_suffix(".png"), dpi=150)
     fig.savefig(out.with_suffix(".svg"))
-    spread = context_spread(contexts, squashed=model.agent.acting_encoder.squash)
-    print(json.dumps({"step": model.step, "episodes": args.episodes, **result, **spread,
+    spread = context_spread(contexts, squashed=agent.acting_encoder.squash)
+    print(json.dumps({"step": model.step, "episodes": args.episodes, **result, **floor, **spread,
                       "figure": str(out.with_suffix(".png"))}))
     return 0
 

@@ -12,6 +12,8 @@ import numpy as np
 from lcsac import envs
 from lcsac.agent import Agent
 from lcsac.config import Config
+from lcsac.context import ContextHistory
+from lcsac.encoder import ContextEncoder
 from lcsac.probe import probe_r2
 
 
@@ -32,9 +34,20 @@ class ContextSamples:
     contexts: list[np.ndarray] = field(default_factory=list)
     tasks: list[np.ndarray] = field(default_factory=list)
     episodes: list[int] = field(default_factory=list)
+    # With `floor`: a frozen random encoder of the same shape fed the same transitions, and its contexts
+    floor: ContextEncoder | None = None
+    floor_contexts: list[np.ndarray] = field(default_factory=list)
 
     def arrays(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         return np.array(self.contexts), np.array(self.tasks), np.array(self.episodes)
+
+    def floor_r2(self) -> float | None:
+        """The probe of the random encoder's contexts on the same steps: what a context gives away without
+        any training (on cheetah-vel a single (s, r) pair names the target velocity)."""
+        if not self.floor_contexts:
+            return None
+        r2 = probe_r2(np.array(self.floor_contexts), np.array(self.tasks), np.array(self.episodes))
+        return None if r2 is None else round(r2, 4)
 
 
 def evaluate(agent: Agent, env: gym.Env, episodes: int, samples: ContextSamples | None = None
@@ -50,9 +63,16 @@ def evaluate(agent: Agent, env: gym.Env, episodes: int, samples: ContextSamples 
         obs, info = env.reset()
         history = agent.history(training=False)
         context = history.reset() if history is not None else np.zeros(0, np.float32)
+        floor = None
+        if samples.floor is not None:  # the same protocol as the agent's own context (or episode mode)
+            mode = agent.config.context_mode if agent.config.uses_context else "episode"
+            floor = ContextHistory(samples.floor, agent.config.window, mode)
+            floor_context = floor.reset()
         total, success, done, t = 0.0, None, False, 0
         while not done:
-            if t >= 1 and context.size and "hidden_task" in info:
+            if t >= 1 and floor is not None and "hidden_task" in info:
+                samples.floor_contexts.append(floor_context)
+            if t >= 1 and (context.size or floor is not None) and "hidden_task" in info:
                 samples.contexts.append(context)
                 samples.tasks.append(np.ravel(info["hidden_task"]).astype(np.float32))
                 samples.episodes.append(episode)
@@ -63,11 +83,13 @@ def evaluate(agent: Agent, env: gym.Env, episodes: int, samples: ContextSamples 
                 success = max(success or 0.0, float(info["success"]))
             if history is not None:
                 context = history.push(obs, act, float(rew))
+            if floor is not None:
+                floor_context = floor.push(obs, act, float(rew))
             obs, done, t = next_obs, terminated or truncated, t + 1
         returns.append(total)
         if success is not None:
             successes.append(success)
-    r2 = probe_r2(*samples.arrays()) if samples.contexts else None
+    r2 = probe_r2(*samples.arrays()) if samples.contexts and context.size else None
     return {"return_mean": float(np.mean(returns)), "return_std": float(np.std(returns)),
             "success_mean": float(np.mean(successes)) if successes else None,
             "probe_r2": None if r2 is None else round(r2, 4)}
