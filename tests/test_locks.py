@@ -186,3 +186,26 @@ def test_status_of_a_results_directory(tiny, tmp_path, capsys):
     assert rows["env/running/seed0"]["state"] == "running"
     assert f"pid {sleeper.pid}" in rows["env/running/seed0"]["holder"]
     assert len(table.splitlines()) == 4 and "checkpoint at step 50" in table
+
+
+def test_a_grid_worker_waits_out_a_foreign_hosts_lock_until_its_heartbeat_is_stale(tmp_path, monkeypatch):
+    """A Ray task retried on another node after its node died finds that node's lock: it waits for the
+    heartbeat to go stale and takes the run over, instead of giving up on it."""
+    from lcsac import experiments
+
+    run = tmp_path / "run"
+    write_lock(run, host="dead-node", pid=1)
+    monkeypatch.setattr(lock, "STALE_S", 0.6)
+    monkeypatch.setattr(lock, "HEARTBEAT_S", 0.2)
+    config = {**GRID_BASE, "algo": "sac", "steps": 60, "update_start": 1000, "eval_every": 60}
+    began = time.monotonic()
+    assert experiments.run_one(str(run), config, threads=1) == "trained"
+    assert time.monotonic() - began >= 0.4  # it waited for the heartbeat to age
+    sleeper = subprocess.Popen([sys.executable, "-c", "import time; time.sleep(60)"])
+    try:  # a live holder on this host: busy at once, nothing written
+        write_lock(tmp_path / "other", pid=sleeper.pid, started=lock._start_time(sleeper.pid))
+        assert experiments.run_one(str(tmp_path / "other"), config, threads=1).startswith("busy: ")
+        assert not (tmp_path / "other" / "eval.csv").exists()
+    finally:
+        sleeper.kill()
+        sleeper.wait()

@@ -143,30 +143,45 @@ def grid_status(directory: Path) -> list[dict]:
 
 def run_one(run_dir: str, config: dict, threads: int) -> str:
     """Train (or resume) one run in its own process; returns its final status: trained, resumed, skipped,
-    or failed (the error recorded in the run's failed.json; nothing is raised, so no grid stops for it)."""
+    or failed (the error recorded in the run's failed.json; nothing is raised, so no grid stops for it).
+
+    A run locked by a live process of this host is `busy`. One locked from another host may be the lock
+    of a node that died (Ray then retries its task here at once): it is waited for until its heartbeat
+    is stale (`lock.STALE_S`), then taken over."""
+    path = Path(run_dir)
+    patience = time.monotonic() + lock.STALE_S + 2 * lock.HEARTBEAT_S
+    while True:
+        try:
+            with lock.hold(path):
+                return _train_or_resume(path, config, threads)
+        except lock.LockError as e:  # another process is writing this run: not ours to record anything in
+            holder = lock.read_holder(path)
+            if holder and holder.get("host") != socket.gethostname() and time.monotonic() < patience:
+                time.sleep(lock.HEARTBEAT_S)
+                continue
+            return f"busy: {e}"
+        except Exception as e:  # failed before training (a bad checkpoint, an env that cannot be made)
+            record_failure(path, e)
+            return "failed"
+
+
+def _train_or_resume(path: Path, config: dict, threads: int) -> str:
+    """`run_one`'s work, under the run's lock."""
     from lcsac.baselines import make_trainer
     from lcsac.trainer import LCSAC
 
-    path = Path(run_dir)
+    state = status(path)
+    if state == "complete":
+        return "skipped"
+    (path / run_files.FAILED).unlink(missing_ok=True)  # a retry
+    config = Config.from_dict({**config, "threads": threads})
+    model = LCSAC.load(path, resume=True, threads=threads) if state == "partial" else make_trainer(config)
     try:
-        with lock.hold(path):
-            state = status(path)
-            if state == "complete":
-                return "skipped"
-            (path / run_files.FAILED).unlink(missing_ok=True)  # a retry
-            config = Config.from_dict({**config, "threads": threads})
-            model = LCSAC.load(path, resume=True, threads=threads) if state == "partial" else make_trainer(config)
-            try:
-                model.learn(out=path, progress=False)
-            except Exception as e:
-                record_failure(path, e)
-                return "failed"
-            return "resumed" if state == "partial" else "trained"
-    except lock.LockError as e:  # another process is writing this run: not ours to record anything in
-        return f"busy: {e}"
-    except Exception as e:  # failed before training (a bad checkpoint, an env that cannot be made)
+        model.learn(out=path, progress=False)
+    except Exception as e:
         record_failure(path, e)
         return "failed"
+    return "resumed" if state == "partial" else "trained"
 
 
 def record_failure(run_dir: Path, error: BaseException) -> None:
