@@ -95,3 +95,21 @@ def test_input_normalisation_uses_d_c_statistics_and_keeps_acting_and_training_o
         seq = torch.as_tensor(dc.windows(slot, model.config.window, 1, "window").seq[:, : model.config.window])
         c = enc(seq)[0].mu[:, -1].numpy()
     np.testing.assert_allclose(model.agent.rl_buffer.context[slot], c, atol=1e-5)
+
+
+def test_refresh_budget_skips_encoder_bursts_whose_refresh_it_cannot_afford(tiny):
+    from lcsac.trainer import LCSAC as Model
+
+    # bursts every 200 steps from step 200; the k-th refresh covers 200k stored steps. With budget 2 a
+    # burst runs while 200(1 + … + k) <= 2 · 200k, i.e. k <= 3: bursts at 200, 400, 600, then skipped until
+    # the budget has grown again (at step 1200: 1200 + 1200 <= 2 · 1200)
+    model = Model(tiny(steps=1400, context_warmup_updates=0, context_update_every=200, refresh_budget=2.0))
+    bursts = []
+    train = model._train_encoder
+    model._train_encoder = lambda n: (bursts.append(model.step), train(n))
+    model.learn()
+    assert bursts == [200, 400, 600, 1200]
+    assert model.run.refreshed == 200 + 400 + 600 + 1200 and model.run.skipped_bursts == 3
+    unbounded = Model(tiny(steps=1400, context_warmup_updates=0, context_update_every=200, refresh_budget=0))
+    unbounded.learn()
+    assert unbounded.run.skipped_bursts == 0 and unbounded.run.refreshed == sum(range(200, 1401, 200))

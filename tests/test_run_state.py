@@ -20,8 +20,11 @@ def test_every_saved_field_round_trips_and_transient_ones_are_rebuilt(tiny, tmp_
                    needs_reset=False, episode_return=-7.0)
     save_run(tmp_path / "ck", run, model.agent, model.config, model._generators())
     state, meta, arrays = checkpoint.load(tmp_path / "ck")
-    assert set(meta) == FORMAT_2_KEYS
+    assert set(meta) == FORMAT_2_KEYS | {"refreshed", "skipped_bursts"}  # format 2 plus two counters
     back = restore_run(state, meta, arrays, model.agent, model._generators())
+    old = restore_run(state, {k: v for k, v in meta.items() if k in FORMAT_2_KEYS}, arrays, model.agent,
+                      model._generators())
+    assert old.refreshed == 0 and old.skipped_bursts == 0 and old.step == 73  # a format-2 checkpoint loads
     for f in dataclasses.fields(RunState):
         if f.name == "stats":
             assert torch.equal(torch.cat(back.stats["loss_q"]), torch.tensor([1.0, 2.0, 3.0]))

@@ -111,6 +111,10 @@ class Config:
                                    "(window mode; the paper found it unstable, so off by default)")
     refresh_contexts: bool = _opt(True, "after every encoder burst recompute every c, c' stored in D_rl with "
                                   "the new encoder: SAC sees one encoder's contexts at a time")
+    refresh_budget: float = _opt(16.0, "with refresh_contexts: skip an encoder burst whose refresh would take the "
+                                 "stored steps refreshed so far above this many per env step (bounds the "
+                                 "refresh's cost, quadratic in a long run's length otherwise; at the default "
+                                 "schedule the first burst skipped is at 155k steps; 0: never skip)", low=0)
     encoder_lr: float = _opt(3e-3, "Adam learning rate of the encoder (and W or the reward decoder)",
                              low=0, low_open=True)
     encoder_hidden: int = _opt(64, "width of the encoder's Linear-LSTM-Linear layers", low=1)

@@ -21,6 +21,7 @@ from lcsac.agent import Agent
 from lcsac.config import Config
 
 _TRANSIENT = {"saved": False}  # rebuilt on resume: a resumed run starts a new episode
+FORMAT_2 = ("step", "seeded", "next_checkpoint", "episode_returns", "eval_history", "log_rows", "wall_s")
 
 
 @dataclass
@@ -34,6 +35,8 @@ class RunState:
     eval_history: list[dict] = field(default_factory=list)  # every evaluation row so far
     log_rows: list[int] | None = None  # data rows of eval.csv and train.csv the checkpoint knows about
     wall_s: float = 0.0  # wall-clock seconds of training before the current session
+    refreshed: int = 0  # stored steps whose contexts were refreshed, over the run (refresh_budget)
+    skipped_bursts: int = 0  # encoder bursts skipped because their refresh was over refresh_budget
     stats: dict[str, list[Tensor]] = field(default_factory=dict)  # update statistics since the last row
     needs_reset: bool = field(default=True, metadata=_TRANSIENT)  # the episode has ended
     episode_return: float = field(default=0.0, metadata=_TRANSIENT)  # of the episode under way
@@ -85,6 +88,7 @@ def restore_run(state: dict, meta: dict, arrays: dict[str, np.ndarray] | None, a
             agent.rl_buffer.load_state_dict({k[3:]: v for k, v in arrays.items() if k.startswith("rl/")})
         if agent.context_buffer is not None:
             agent.context_buffer.load_state_dict({k[3:]: v for k, v in arrays.items() if k.startswith("dc/")})
-    run = RunState(**{name: meta[name] for name in RunState.json_fields()})
+    # counters added after format 2 (refreshed, skipped_bursts) take their defaults in older checkpoints
+    run = RunState(**{name: meta[name] for name in RunState.json_fields() if name in meta or name in FORMAT_2})
     run.stats = {key: [values] for key, values in state["stats"].items()}
     return run

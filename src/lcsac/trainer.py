@@ -199,8 +199,22 @@ class LCSAC:
             self._collect(burst)
             if agent.rsac is not None:  # the actor's encoder has changed: act with its context as it now is
                 self.context = self.history.refresh()
-        if train_encoder and step % cfg.context_update_every == 0:
+        if train_encoder and step % cfg.context_update_every == 0 and self._refresh_affordable():
             self._train_encoder(cfg.burst(cfg.context_update_every, cfg.context_updates_per_step))
+
+    def _refresh_affordable(self) -> bool:
+        """With `refresh_budget` B: an encoder burst runs only if the refresh it needs keeps the stored steps
+        refreshed so far within B per env step taken. A refresh costs one window per stored step, so over a
+        long run with a large buffer its cost grows with the square of the run's length; this bounds it to
+        B stored steps per env step (the encoder is updated less often once D_rl is large), and SAC still
+        never sees contexts of an encoder other than the one it acts with."""
+        cfg, run = self.config, self.run
+        if not (cfg.refresh_contexts and cfg.refresh_budget):
+            return True
+        if run.refreshed + len(self.agent.rl_buffer) <= cfg.refresh_budget * run.step:
+            return True
+        run.skipped_bursts += 1
+        return False
 
     def _train_encoder(self, updates: int) -> None:
         """A burst of encoder updates; then D_rl's contexts (with `refresh_contexts`) and the context in
@@ -209,6 +223,7 @@ class LCSAC:
         self._collect([self.agent.update_encoder() for _ in range(updates)])
         if self.config.refresh_contexts:
             self.agent.refresh_contexts()
+            self.run.refreshed += len(self.agent.rl_buffer)
         self.context = self.history.refresh()
 
     def _collect(self, burst: list[dict[str, torch.Tensor]]) -> None:
