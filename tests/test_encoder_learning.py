@@ -113,3 +113,27 @@ def test_refresh_budget_skips_encoder_bursts_whose_refresh_it_cannot_afford(tiny
     unbounded = Model(tiny(steps=1400, context_warmup_updates=0, context_update_every=200, refresh_budget=0))
     unbounded.learn()
     assert unbounded.run.skipped_bursts == 0 and unbounded.run.refreshed == sum(range(200, 1401, 200))
+
+
+def test_encoder_ema_is_what_acting_and_d_rl_use_and_moves_by_tau_per_update(tiny):
+    from lcsac.trainer import LCSAC as Model
+
+    model = Model(tiny(steps=1, encoder_ema=0.1))
+    agent = model.agent
+    assert agent.acting_encoder is agent.encoder_ema and agent.encoder_ema is not agent.encoder
+    model = Model(tiny(steps=400, encoder_ema=0.1, context_update_every=200))
+    model.learn()
+    agent = model.agent
+    # D_rl's contexts are the average encoder's: recompute one window with it
+    dc, slot = agent.context_buffer, np.array([350])
+    seq = torch.as_tensor(dc.windows(slot, model.config.window, 1, "window").seq[:, : model.config.window])
+    with torch.no_grad():
+        np.testing.assert_allclose(agent.rl_buffer.context[slot], agent.encoder_ema(seq)[0].mu[:, -1].numpy(),
+                                   atol=1e-5)
+    assert "encoder_ema" in agent.state_dict()
+    before = [p.clone() for p in agent.encoder_ema.parameters()]
+    agent.update_encoder()
+    for old, ema, trained in zip(before, agent.encoder_ema.parameters(), agent.encoder.parameters(), strict=True):
+        torch.testing.assert_close(ema, old + 0.1 * (trained - old))
+    assert any(not torch.equal(e, t) for e, t in zip(agent.encoder_ema.parameters(), agent.encoder.parameters(),
+                                                      strict=True))

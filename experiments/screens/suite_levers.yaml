@@ -15,3 +15,4 @@ variants:
   critic-layer-norm: {critic_layer_norm: true}
   autotune-alpha: {autotune_alpha: true}
   beta-critic-0.1: {beta_critic: 0.1}
+  encoder-ema: {encoder_ema: 0.002}      # a 500-update burst moves the average 63 % of the way

@@ -8,6 +8,8 @@ segments of D_c (`lcsac.rsac`), and there is no D_rl.
 
 from __future__ import annotations
 
+import copy
+
 import gymnasium as gym
 import numpy as np
 import torch
@@ -19,7 +21,7 @@ from lcsac.config import Config
 from lcsac.context import ContextHistory
 from lcsac.encoder import ContextEncoder
 from lcsac.fused import FusedUpdate
-from lcsac.kernels import adam, adam_step
+from lcsac.kernels import adam, adam_step, lerp_
 from lcsac.rsac import RecurrentSAC
 from lcsac.sac import SAC, Batch
 
@@ -66,6 +68,11 @@ class Agent:
             self.encoder_parameters = [*self.encoder.parameters(), *objective.parameters()]
             self.encoder_optimizer = adam(self.encoder_parameters, cfg.encoder_lr)
             self.context_buffer = ContextBuffer(cfg.buffer_size, self.obs_dim, self.act_dim)
+        # The encoder whose contexts the agent acts with and SAC learns from: the trained one, or with
+        # `encoder_ema` a slowly moving average of it (so that a burst moves SAC's inputs a little, not all).
+        self.encoder_ema = (copy.deepcopy(self.encoder).requires_grad_(False)
+                            if self.encoder is not None and cfg.encoder_ema > 0 else None)
+        self.context_encoder = self.encoder_ema if self.encoder_ema is not None else self.encoder
 
     @property
     def stat_columns(self) -> list[str]:
@@ -98,7 +105,7 @@ class Agent:
     @property
     def acting_encoder(self) -> ContextEncoder | None:
         """The encoder whose context the actor takes: LC-SAC's, rsac's actor encoder, or None (SAC)."""
-        return self.rsac.actor_encoder if self.rsac is not None else self.encoder
+        return self.rsac.actor_encoder if self.rsac is not None else self.context_encoder
 
     def history(self, training: bool) -> ContextHistory | None:
         """A fresh acting-time context tracker (sampled c while training, c = mu in evaluation); rsac's
@@ -108,7 +115,8 @@ class Agent:
         if self.encoder is None:
             return None
         sample = training and self.config.context_type == "probabilistic"
-        return ContextHistory(self.encoder, self.config.window, self.config.context_mode, sample, self.device)
+        return ContextHistory(self.context_encoder, self.config.window, self.config.context_mode, sample,
+                              self.device)
 
     @torch.inference_mode()
     def act(self, obs: np.ndarray, context: np.ndarray, deterministic: bool = False) -> np.ndarray:
@@ -165,7 +173,7 @@ class Agent:
         """c and c' of D_rl slots from D_c's windows with the current encoder (the two buffers share slots)."""
         length = self.config.window
         seq = self._tensor(self.context_buffer.windows(slots, length, 1, "window").seq)
-        contexts = self.encoder(torch.cat([seq[:, :length], seq[:, 1:]]))[0].mu[:, -1]
+        contexts = self.context_encoder(torch.cat([seq[:, :length], seq[:, 1:]]))[0].mu[:, -1]
         return contexts[: len(slots)], contexts[len(slots):]
 
     @torch.no_grad()
@@ -186,11 +194,12 @@ class Agent:
         for start in range(0, n, chunk):
             part = slots[start : start + chunk]
             seq = self._tensor(dc.windows(part, length, 1, "window").seq[:, 1:])
-            rl.next_context[part] = self.encoder(seq)[0].mu[:, -1].cpu().numpy()
+            rl.next_context[part] = self.context_encoder(seq)[0].mu[:, -1].cpu().numpy()
         step, offset = dc.global_step(slots), dc.offset[slots]
         has_prev = (offset > 0) & (step - 1 >= dc.total - n)
         rl.context[slots[has_prev]] = rl.next_context[(slots[has_prev] - 1) % dc.capacity]
-        pad = self.encoder(torch.zeros(1, length, self.encoder.transition_dim, device=self.device))[0].mu[:, -1]
+        encoder = self.context_encoder
+        pad = encoder(torch.zeros(1, length, encoder.transition_dim, device=self.device))[0].mu[:, -1]
         rl.context[slots[offset == 0]] = pad.cpu().numpy()
         orphans = slots[(offset > 0) & ~has_prev]
         if len(orphans):
@@ -212,7 +221,7 @@ class Agent:
             seq = np.zeros((len(begin), longest + 1, dc.transition.shape[1]), dtype=np.float32)
             for row, (a, b) in enumerate(zip(begin, stop, strict=True)):
                 seq[row, 1 : b - a + 1] = dc.transition[slots[a:b]]
-            mu = self.encoder(self._tensor(seq))[0].mu.cpu().numpy()  # [E, longest + 1, d]
+            mu = self.context_encoder(self._tensor(seq))[0].mu.cpu().numpy()  # [E, longest + 1, d]
             for row, (a, b) in enumerate(zip(begin, stop, strict=True)):
                 rl.context[slots[a:b]] = mu[row, : b - a]
                 rl.next_context[slots[a:b]] = mu[row, 1 : b - a + 1]
@@ -222,7 +231,8 @@ class Agent:
         burst; contexts are refreshed after it, so acting and D_rl always use one set)."""
         if self.encoder is not None and self.encoder.normalize and len(self.context_buffer):
             stored = self.context_buffer.transition[: len(self.context_buffer)]
-            self.encoder.set_input_statistics(self._tensor(stored))
+            for encoder in {id(e): e for e in (self.encoder, self.context_encoder)}.values():
+                encoder.set_input_statistics(self._tensor(stored))
 
     def update_encoder(self, windows: WindowBatch | None = None) -> dict[str, Tensor]:
         """Phase 3: one step on J_q(ω) = L_CP + β1·L_critic + β2·KL(q(c|e) ‖ N(0, I)) (eq. 5)."""
@@ -272,6 +282,9 @@ class Agent:
 
         # Gradients for ω and W only (the critics are not trained here), straight into the Adam kernel.
         adam_step(self.encoder_optimizer, torch.autograd.grad(loss, self.encoder_parameters))
+        if self.encoder_ema is not None:  # ω̄ ← τ_e ω + (1 − τ_e) ω̄
+            with torch.no_grad():
+                lerp_(list(self.encoder_ema.parameters()), list(encoder.parameters()), cfg.encoder_ema)
         return stats
 
     def _recurrent(self, seq: Tensor) -> Tensor:
@@ -300,6 +313,8 @@ class Agent:
             parts["rsac_encoders"] = self.rsac.encoders
         if self.encoder is not None:
             parts.update(encoder=self.encoder, encoder_optimizer=self.encoder_optimizer)
+            if self.encoder_ema is not None:
+                parts["encoder_ema"] = self.encoder_ema
             parts[self.objective.state_key] = self.objective
         return parts
 

@@ -123,6 +123,9 @@ class Config:
                                   "acting and the SAC contexts stay float32",
                                   choices=("float32", "bfloat16"))
     context_batch_size: int = _opt(128, "N: windows per encoder update (InfoNCE batch)", low=2)
+    encoder_ema: float = _opt(0.0, "tau_e of a moving average of the encoder that acting and D_rl's contexts "
+                              "use (updated after every encoder update; 0: the trained encoder itself)",
+                              low=0, high=1)
     encoder_input_norm: bool = _opt(False, "standardise the encoder's inputs (s, a, r) by their mean and std "
                                     "over D_c, set before every encoder burst (LC-SAC)")
     critic_layer_norm: bool = _opt(False, "LayerNorm after every hidden layer of the critics (as RLPD and BRO); "
