@@ -106,8 +106,8 @@ def test_the_lock_is_reentrant_within_a_process_and_learn_takes_it(tiny, tmp_pat
     assert not (tmp_path / "other" / "eval.csv").exists()
 
 
-def grid(tmp_path: Path, steps: int = 600) -> Path:
-    spec = {"name": "failing", "steps": steps, "eval_every": 300, "seeds": 1, "base": GRID_BASE,
+def grid(tmp_path: Path, steps: int = 400) -> Path:
+    spec = {"name": "failing", "steps": steps, "eval_every": 200, "seeds": 1, "base": GRID_BASE,
             "envs": ["lcsac/PointGoal-v0"],
             "variants": {"SAC": {"algo": "sac"}, "LC-SAC": {"algo": "lcsac"}, "bad": {"algo": "sac", "lr": 1.0e30}}}
     path = tmp_path / "grid.yaml"
