@@ -209,3 +209,29 @@ def test_a_grid_worker_waits_out_a_foreign_hosts_lock_until_its_heartbeat_is_sta
     finally:
         sleeper.kill()
         sleeper.wait()
+
+
+def test_a_killed_grid_worker_is_reported_and_the_rerun_resumes_it(tmp_path):
+    """SIGKILL the worker that holds a run's lock: the runner says which run was lost and exits 1 instead
+    of a traceback; run again, the run resumes (the dead worker's lock is taken over)."""
+    out = tmp_path / "results"
+    spec = {"name": "killed", "steps": 3000, "eval_every": 1000, "seeds": 1,
+            "base": {**GRID_BASE, "checkpoint_every": 500}, "envs": ["lcsac/PointGoal-v0"],
+            "variants": {"SAC": {"algo": "sac"}}}
+    (tmp_path / "grid.yaml").write_text(yaml.safe_dump(spec))
+    args = [*CLI, "run", str(tmp_path / "grid.yaml"), "--out", str(out), "--workers", "1"]
+    runner = subprocess.Popen(args, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    run = out / "lcsac_PointGoal-v0" / "SAC" / "seed0"
+    deadline = time.time() + 120
+    while time.time() < deadline and not (run / "checkpoint" / "meta.json").exists():
+        time.sleep(0.05)
+    holder = lock.read_holder(run)
+    assert holder is not None and holder["pid"] != runner.pid  # the worker holds the run, the runner the grid
+    os.kill(holder["pid"], signal.SIGKILL)
+    _, err = runner.communicate(timeout=120)
+    assert runner.returncode == 1, err
+    assert "lcsac_PointGoal-v0/SAC/seed0 failed: busy: its worker process died" in err
+    assert "Traceback" not in err
+    again = subprocess.run(args, capture_output=True, text=True, timeout=300)
+    assert again.returncode == 0, again.stderr
+    assert json.loads(again.stdout.splitlines()[-1])["resumed"] == 1

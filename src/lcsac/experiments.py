@@ -30,6 +30,7 @@ import re
 import socket
 import time
 import traceback
+from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -223,7 +224,11 @@ def run_local(runs: list[Run], out: Path, workers: int, cores: int, progress: bo
     with concurrent.futures.ProcessPoolExecutor(max_workers=workers, mp_context=ctx) as pool:
         futures = {pool.submit(run_one, str(out / r.path), r.config.to_dict(), threads): r for r in todo}
         for future in concurrent.futures.as_completed(futures):
-            _count(counts, out, futures[future], future.result())
+            try:
+                result = future.result()
+            except BrokenProcessPool:  # a worker process died (killed from outside)
+                result = "busy: its worker process died (killed?); running the grid again resumes it"
+            _count(counts, out, futures[future], result)
             bar.update(1)
     bar.close()
     return counts
