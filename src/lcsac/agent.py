@@ -22,6 +22,7 @@ from lcsac.context import ContextHistory
 from lcsac.encoder import ContextEncoder
 from lcsac.fused import FusedUpdate
 from lcsac.kernels import adam, adam_step, lerp_
+from lcsac.probe import SATURATION
 from lcsac.rsac import RecurrentSAC
 from lcsac.sac import SAC, Batch
 
@@ -94,11 +95,12 @@ class Agent:
         return ["context_std", "saturated"] if encoder is not None and encoder.squash else ["context_std"]
 
     def spread(self, contexts: Tensor) -> dict[str, Tensor]:
-        """context_std (per-dimension std over the batch, mean over dimensions) and saturated (|c| > 0.99)."""
+        """`probe.context_spread` of an update's contexts, in torch (no host sync in the update): context_std
+        (per-dimension std over the batch, mean over dimensions) and saturated (|c| > SATURATION)."""
         c = contexts.detach().reshape(-1, contexts.shape[-1])
         stats = {"context_std": c.std(0).mean()}
         if "saturated" in self.spread_columns:
-            stats["saturated"] = (c.abs() > 0.99).float().mean()
+            stats["saturated"] = (c.abs() > SATURATION).float().mean()
         return stats
 
     # ------------------------------------------------------------------ acting
@@ -231,8 +233,10 @@ class Agent:
         burst; contexts are refreshed after it, so acting and D_rl always use one set)."""
         if self.encoder is not None and self.encoder.normalize and len(self.context_buffer):
             stored = self.context_buffer.transition[: len(self.context_buffer)]
-            for encoder in {id(e): e for e in (self.encoder, self.context_encoder)}.values():
-                encoder.set_input_statistics(self._tensor(stored))
+            stored = self._tensor(stored)
+            self.encoder.set_input_statistics(stored)
+            if self.encoder_ema is not None:
+                self.encoder_ema.set_input_statistics(stored)
 
     def update_encoder(self, windows: WindowBatch | None = None) -> dict[str, Tensor]:
         """Phase 3: one step on J_q(ω) = L_CP + β1·L_critic + β2·KL(q(c|e) ‖ N(0, I)) (eq. 5)."""

@@ -134,19 +134,19 @@ def config_from_args(args: argparse.Namespace) -> Config:
 def _train(args: argparse.Namespace) -> int:
     """Locks the run directory before anything is read or written in it (a second writer exits 2)."""
     target = args.resume if args.resume is not None else args.out
+    config = None if args.resume is not None else config_from_args(args)  # reported before a directory is made
     if target is None:
-        return _train_locked(args)
+        return _train_locked(args, config)
     if args.resume is not None and not (args.resume / run_files.CONFIG).exists():
         raise ConfigError(f"--resume {args.resume}: not a run directory (no {run_files.CONFIG})")
-    if args.resume is None:
-        config_from_args(args)  # a bad config is reported before the directory is made
-        if target.exists() and not target.is_dir():
-            raise ConfigError(f"--out {target}: exists and is not a directory")
+    if args.resume is None and target.exists() and not target.is_dir():
+        raise ConfigError(f"--out {target}: exists and is not a directory")
     with lock.hold(target, break_lock=args.break_lock):
-        return _train_locked(args)
+        return _train_locked(args, config)
 
 
-def _train_locked(args: argparse.Namespace) -> int:
+def _train_locked(args: argparse.Namespace, config: Config | None) -> int:
+    """`config`: the new run's (None with --resume, which takes the run's own)."""
     if args.resume is not None:
         if args.out is not None and args.out.resolve() != args.resume.resolve():
             raise ConfigError("--resume DIR continues the run in DIR; leave out --out (or give the same DIR)")
@@ -159,7 +159,6 @@ def _train_locked(args: argparse.Namespace) -> int:
         model = LCSAC.load(args.resume, device=args.device, resume=True, **changes)
         out = args.resume
     else:
-        config = config_from_args(args)
         model = make_trainer(config)
         out = args.out
         if out is not None:

@@ -83,6 +83,7 @@ class DirectoryLock:
         self.token = uuid.uuid4().hex
         self._depth = 0
         self._made = False
+        self._entered: DirectoryLock | None = None  # what __enter__ acquired (this lock, or the one held)
         self._stop = threading.Event()
         self._thread: threading.Thread | None = None
 
@@ -130,10 +131,11 @@ class DirectoryLock:
                 self.directory.rmdir()
 
     def __enter__(self) -> DirectoryLock:
-        return self.acquire()
+        self._entered = self.acquire()  # this lock, or the one this process already holds (re-entry)
+        return self._entered
 
     def __exit__(self, *exc) -> None:
-        (_HELD.get(self.directory) or self).release()
+        self._entered.release()
 
     # ------------------------------------------------------------------ internals
     def _create(self) -> bool:

@@ -75,6 +75,9 @@ def probe_r2(contexts: np.ndarray, tasks: np.ndarray, episodes: np.ndarray) -> f
     return float(np.maximum(r2, R2_FLOOR).mean())
 
 
+SATURATION = 0.99  # a tanh-squashed context entry beyond ±this is saturated (no gradient left)
+
+
 def context_spread(contexts: np.ndarray, squashed: bool = True) -> dict[str, float]:
     """How much the contexts vary at all: `context_std`, the per-dimension std over samples (mean over the
     dimensions), and `saturated`, the fraction of entries with |c| > 0.99 (tanh-squashed contexts only).
@@ -82,7 +85,7 @@ def context_spread(contexts: np.ndarray, squashed: bool = True) -> dict[str, flo
     contexts = np.asarray(contexts, np.float64)
     out = {"context_std": round(float(contexts.std(0).mean()), 4)}
     if squashed:
-        out["saturated"] = round(float((np.abs(contexts) > 0.99).mean()), 4)
+        out["saturated"] = round(float((np.abs(contexts) > SATURATION).mean()), 4)
     return out
 
 
