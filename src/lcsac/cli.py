@@ -81,6 +81,11 @@ def build_parser() -> argparse.ArgumentParser:
         p.add_argument("--threshold", type=float, default=None, help="report the first step the mean reaches it")
         if name == "plot":
             p.add_argument("--out", type=Path, default=None, help="figure path (.png; an .svg is written too)")
+        else:
+            p.add_argument("--targets", action="store_true", help="also targets.md: the suite's targets per env "
+                           "(gap to the oracle closed, against rsac, live context, collapses)")
+            p.add_argument("--reference", type=Path, action="append", default=[], help="a results directory "
+                           "with the SAC, oracle or rsac runs this one lacks (repeatable; with --targets)")
 
     pr = sub.add_parser("probe", help="how much of the hidden task a run's contexts carry: probe_r2 (JSON) "
                         "and a PCA picture of the contexts coloured by task")
@@ -336,6 +341,11 @@ def _summarize(args: argparse.Namespace) -> int:
         writer.writeheader()
         writer.writerows(rows)
     print(table)
+    if args.targets:
+        from lcsac import targets
+
+        found = targets.write(args.results, args.reference, args.metric)
+        print(f"\n{found}" if found else "\nlcsac: no env with a SAC run: no targets to read", file=sys.stdout)
     return 0
 
 

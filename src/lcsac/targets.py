@@ -1,0 +1,146 @@
+"""The hidden-task suite's targets read off results directories (`lcsac summarize DIR --targets`).
+
+Per env and candidate variant: how much of the gap from SAC to the oracle it closes at the final step, its
+distance to recurrent SAC in standard deviations, whether every seed's context is alive at the end
+(`saturated` in train.csv) and whether any seed collapsed. Roles are variant names, as in
+experiments/suite/*.yaml: `SAC`, `oracle` and `rsac`; every other variant (LC-SAC, a lever of a screen) is
+a candidate, and so is rsac itself. An env without an oracle (plain MuJoCo, nothing hidden) reads a
+candidate as a fraction of SAC's final mean instead. Reference directories supply the roles a screen did
+not run (the first directory holding an (env, variant) wins).
+"""
+
+from __future__ import annotations
+
+import csv
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from lcsac import run_files
+from lcsac.plotting import METRICS, read_eval
+
+SAC, ORACLE, RSAC = "SAC", "oracle", "rsac"
+GAP_TARGET = 0.6  # a candidate closes at least this fraction of the SAC-to-oracle gap
+PLAIN_TARGET = 0.9  # where nothing is hidden: at least this fraction of SAC's final mean
+SATURATED_LIMIT = 0.5  # every seed's last encoder update has fewer saturated context entries than this
+COLLAPSE_FRACTION = 0.25  # a fall between two evaluations of more than this fraction of the gap
+
+
+def gather(dirs: list[Path]) -> dict[str, dict[str, list[Path]]]:
+    """{env: {variant: [run dirs]}} over `<env>/<variant>/seed*/eval.csv`, failed runs left out; for each
+    (env, variant) the runs of the first directory that has any."""
+    found: dict[str, dict[str, list[Path]]] = {}
+    for results in dirs:
+        here: dict[tuple[str, str], list[Path]] = {}
+        for path in sorted(Path(results).glob(f"*/*/seed*/{run_files.EVAL}")):
+            if (path.parent / run_files.FAILED).exists():
+                print(f"lcsac: leaving out {path.parent}: it failed", file=sys.stderr)
+                continue
+            here.setdefault((path.parts[-4], path.parts[-3]), []).append(path.parent)
+        for (env, variant), runs in here.items():
+            found.setdefault(env, {}).setdefault(variant, runs)
+    return found
+
+
+def finals(runs: list[Path], column: str) -> np.ndarray:
+    """Each seed's value at the last evaluation step every seed has reached."""
+    curves = [read_eval(run / run_files.EVAL, column) for run in runs]
+    step = min(int(steps[-1]) for steps, _ in curves if len(steps)) if curves else 0
+    return np.array([values[steps == step][0] for steps, values in curves if np.any(steps == step)])
+
+
+def collapsed(steps: np.ndarray, values: np.ndarray, gap: float) -> bool:
+    """After the first fifth of the steps, an evaluation more than COLLAPSE_FRACTION x gap below the one
+    before (the issue's definition, per seed)."""
+    if len(steps) < 2 or gap <= 0:
+        return False
+    late = steps[1:] > steps[0] + (steps[-1] - steps[0]) / 5
+    return bool(np.any((values[:-1] - values[1:])[late] > COLLAPSE_FRACTION * gap))
+
+
+def final_saturation(run: Path) -> float | None:
+    """`saturated` of the run's last encoder update logged in train.csv (None: no context, or no log)."""
+    path = run / run_files.TRAIN
+    if not path.exists():
+        return None
+    with path.open() as f:
+        values = [row["saturated"] for row in csv.DictReader(f) if row.get("saturated") not in (None, "")]
+    return float(values[-1]) if values else None
+
+
+def rows(dirs: list[Path], metric: str = "return") -> list[dict]:
+    """One row per env and candidate, with the targets it misses in `missed` (empty: all met)."""
+    column = METRICS[metric]
+    out = []
+    for env, variants in gather(dirs).items():
+        if SAC not in variants:
+            continue
+        sac = finals(variants[SAC], column)
+        oracle = finals(variants[ORACLE], column) if ORACLE in variants else None
+        rsac = finals(variants[RSAC], column) if RSAC in variants else None
+        gap = float(oracle.mean() - sac.mean()) if oracle is not None else None
+        for variant, runs in variants.items():
+            if variant in (SAC, ORACLE):
+                continue
+            x = finals(runs, column)
+            row = {"env": env, "variant": variant, "seeds": len(x), "final_mean": float(x.mean()),
+                   "final_std": float(x.std()), "sac": float(sac.mean()),
+                   "oracle": None if oracle is None else float(oracle.mean()), "gap_closed": None,
+                   "of_sac": None, "vs_rsac_sd": None, "max_saturated": None, "collapsed_seeds": 0, "missed": []}
+            if gap is not None and gap > 0:
+                row["gap_closed"] = (row["final_mean"] - row["sac"]) / gap
+                if row["gap_closed"] < GAP_TARGET:
+                    row["missed"].append(f"gap {row['gap_closed']:.0%} < {GAP_TARGET:.0%}")
+                row["collapsed_seeds"] = sum(collapsed(*read_eval(r / run_files.EVAL, column), gap) for r in runs)
+                if row["collapsed_seeds"]:
+                    row["missed"].append(f"collapse in {row['collapsed_seeds']}/{len(runs)} seeds")
+            elif oracle is None and row["sac"] != 0:
+                row["of_sac"] = row["final_mean"] / row["sac"] if row["sac"] > 0 else None
+                if row["of_sac"] is not None and row["of_sac"] < PLAIN_TARGET:
+                    row["missed"].append(f"{row['of_sac']:.2f} x SAC < {PLAIN_TARGET}")
+            if rsac is not None and variant != RSAC:
+                sd = float(np.sqrt((x.var() + rsac.var()) / 2))  # pooled over the two variants' seeds
+                if sd > 0:
+                    row["vs_rsac_sd"] = (row["final_mean"] - float(rsac.mean())) / sd
+                    if row["vs_rsac_sd"] < -1:
+                        row["missed"].append(f"{-row['vs_rsac_sd']:.1f} sd behind rsac")
+            saturation = [s for s in map(final_saturation, runs) if s is not None]
+            if saturation:
+                row["max_saturated"] = max(saturation)
+                if row["max_saturated"] >= SATURATED_LIMIT:
+                    row["missed"].append(f"saturated {row['max_saturated']:.2f}")
+            out.append(row)
+    return out
+
+
+def format_rows(table: list[dict]) -> str:
+    def f(value, spec):
+        return "-" if value is None else format(value, spec)
+
+    lines = ["| env | variant | seeds | final mean ± std | SAC | oracle | gap closed | × SAC | vs rsac (sd) "
+             "| max saturated | targets |", "|---|---|---|---|---|---|---|---|---|---|---|"]
+    for r in table:
+        verdict = "met" if not r["missed"] else "; ".join(r["missed"])
+        lines.append(f"| {r['env']} | {r['variant']} | {r['seeds']} | {r['final_mean']:.2f} ± {r['final_std']:.2f} "
+                     f"| {r['sac']:.2f} | {f(r['oracle'], '.2f')} | {f(r['gap_closed'], '.0%')} "
+                     f"| {f(r['of_sac'], '.2f')} | {f(r['vs_rsac_sd'], '+.1f')} | {f(r['max_saturated'], '.2f')} "
+                     f"| {verdict} |")
+    return "\n".join(lines)
+
+
+def write(results: Path, references: list[Path], metric: str = "return") -> str:
+    """targets.md in `results`; returns its table ('' when no env has a SAC run to measure against)."""
+    table = rows([results, *references], metric)
+    if not table:
+        return ""
+    text = format_rows(table)
+    refs = "".join(f" `{r}`" for r in references)
+    (results / "targets.md").write_text(
+        f"# {results.name}: the suite's targets ({metric})\n\n{text}\n\n"
+        f"Final step every seed reached. *gap closed*: (candidate − SAC) / (oracle − SAC), target "
+        f"{GAP_TARGET:.0%}; *× SAC*: where there is no oracle, target {PLAIN_TARGET}; *vs rsac*: difference in "
+        f"the two variants' pooled seed std, target ≥ −1; *max saturated*: the worst seed's last encoder update, "
+        f"target < {SATURATED_LIMIT}; a collapse: after a fifth of the steps, a seed's evaluation more than "
+        f"{COLLAPSE_FRACTION:.0%} of the gap below the one before." + (f" Roles from{refs}." if refs else "") + "\n")
+    return text

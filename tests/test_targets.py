@@ -1,0 +1,91 @@
+"""The suite's targets read off hand-made results directories, with values computed by hand."""
+
+import csv
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from lcsac import targets
+from lcsac.cli import main
+
+
+def run(root: Path, env: str, variant: str, seed: int, returns: list[float], saturated: list | None = None,
+        every: int = 1000) -> Path:
+    d = root / env / variant / f"seed{seed}"
+    d.mkdir(parents=True)
+    with (d / "eval.csv").open("w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(["step", "return_mean"])
+        w.writerows([i * every, r] for i, r in enumerate(returns))
+    if saturated is not None:
+        with (d / "train.csv").open("w", newline="") as f:
+            w = csv.writer(f)
+            w.writerow(["step", "saturated"])
+            w.writerows([i, s] for i, s in enumerate(saturated))
+    return d
+
+
+@pytest.fixture
+def suite(tmp_path: Path) -> Path:
+    root = tmp_path / "suite"
+    flat = [-45.0] * 10
+    for seed, final in enumerate((-40.0, -42.0)):
+        run(root, "E", "SAC", seed, flat + [final])
+        run(root, "E", "oracle", seed, flat + [final + 35])  # -5, -7: the gap is 35
+    run(root, "E", "LC-SAC", 0, flat + [-13.0], saturated=[0.9, "", 0.1])
+    run(root, "E", "LC-SAC", 1, flat + [-15.0, -12.0], saturated=[0.2, 0.7, ""])  # one step further
+    run(root, "E", "rsac", 0, flat + [-20.0])
+    run(root, "E", "rsac", 1, [-45.0] * 5 + [-20.0, -30.0, -30.0, -30.0, -30.0, -30.0])  # a late fall of 10
+    return root
+
+
+def test_gap_rsac_saturation_and_collapse_by_hand(suite: Path):
+    rows = {r["variant"]: r for r in targets.rows([suite])}
+    assert set(rows) == {"LC-SAC", "rsac"}
+    lc, rs = rows["LC-SAC"], rows["rsac"]
+    # finals at the last step both seeds reached (10000): -13 and -15, not seed 1's -12 at 11000
+    assert lc["final_mean"] == pytest.approx(-14.0) and lc["final_std"] == pytest.approx(1.0)
+    assert lc["gap_closed"] == pytest.approx((-14 + 41) / 35)
+    assert lc["vs_rsac_sd"] == pytest.approx((-14 + 25) / ((1 + 25) / 2) ** 0.5)
+    assert lc["max_saturated"] == pytest.approx(0.7)  # seed 1's last logged value, not its first
+    assert lc["missed"] == ["saturated 0.70"]
+    assert rs["gap_closed"] == pytest.approx(16 / 35)
+    assert rs["collapsed_seeds"] == 1  # the fall of 10 > 35 / 4, after the first fifth
+    assert rs["vs_rsac_sd"] is None
+    assert rs["missed"] == ["gap 46% < 60%", "collapse in 1/2 seeds"]
+
+
+def test_an_early_fall_is_no_collapse():
+    steps = [0, 1000, 2000, 3000, 4000, 5000, 6000, 7000, 8000, 9000, 10000]
+    early = [-45, -20, -40] + [-40] * 8  # falls by 20 at 2000, inside the first fifth
+    assert not targets.collapsed(np.array(steps), np.array(early), 35.0)
+    late = [-45] * 8 + [-20, -30, -30]
+    assert targets.collapsed(np.array(steps), np.array(late), 35.0)
+    assert not targets.collapsed(np.array(steps), np.array(late), 41.0)  # 10 <= 41 / 4
+
+
+def test_without_an_oracle_a_candidate_is_read_against_sac(tmp_path: Path):
+    run(tmp_path, "Plain", "SAC", 0, [0.0, 1000.0])
+    run(tmp_path, "Plain", "LC-SAC", 0, [0.0, 850.0])
+    (row,) = targets.rows([tmp_path])
+    assert row["gap_closed"] is None and row["of_sac"] == pytest.approx(0.85)
+    assert row["missed"] == ["0.85 x SAC < 0.9"]
+
+
+def test_reference_supplies_the_roles_and_failed_runs_are_left_out(suite: Path, tmp_path: Path):
+    screen = tmp_path / "screen"
+    run(screen, "E", "lever", 0, [-45.0] * 10 + [-6.0])
+    broken = run(screen, "E", "lever", 1, [-45.0] * 10 + [-45.0])
+    (broken / "failed.json").write_text("{}")
+    assert targets.rows([screen]) == []  # no SAC to measure against
+    rows = {r["variant"]: r for r in targets.rows([screen, suite])}
+    assert rows["lever"]["seeds"] == 1 and rows["lever"]["gap_closed"] == pytest.approx(35 / 35)
+    assert rows["lever"]["missed"] == []
+
+
+def test_summarize_targets_writes_the_table(suite: Path, capsys):
+    assert main(["summarize", str(suite), "--targets"]) == 0
+    text = (suite / "targets.md").read_text()
+    assert "| E | LC-SAC | 2 | -14.00 ± 1.00 | -41.00 | -6.00 | 77% |" in text
+    assert "saturated 0.70" in capsys.readouterr().out
