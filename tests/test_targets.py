@@ -34,7 +34,8 @@ def suite(tmp_path: Path) -> Path:
         run(root, "E", "SAC", seed, flat + [final])
         run(root, "E", "oracle", seed, flat + [final + 35])  # -5, -7: the gap is 35
     run(root, "E", "LC-SAC", 0, flat + [-13.0], saturated=[0.9, "", 0.1])
-    run(root, "E", "LC-SAC", 1, flat + [-15.0, -12.0], saturated=[0.2, 0.7, ""])  # one step further
+    run(root, "E", "LC-SAC", 1, flat + [-15.0], saturated=[0.2, 0.7, ""])
+    run(root, "E", "LC-SAC", 2, flat[:5])  # still running: left out
     run(root, "E", "rsac", 0, flat + [-20.0])
     run(root, "E", "rsac", 1, [-45.0] * 5 + [-20.0, -30.0, -30.0, -30.0, -30.0, -30.0])  # a late fall of 10
     return root
@@ -44,12 +45,12 @@ def test_gap_rsac_saturation_and_collapse_by_hand(suite: Path):
     rows = {r["variant"]: r for r in targets.rows([suite])}
     assert set(rows) == {"LC-SAC", "rsac"}
     lc, rs = rows["LC-SAC"], rows["rsac"]
-    # finals at the last step both seeds reached (10000): -13 and -15, not seed 1's -12 at 11000
+    # finals at the last step (10000): -13 and -15; seed 2 has not got there
     assert lc["final_mean"] == pytest.approx(-14.0) and lc["final_std"] == pytest.approx(1.0)
     assert lc["gap_closed"] == pytest.approx((-14 + 41) / 35)
     assert lc["vs_rsac_sd"] == pytest.approx((-14 + 25) / ((1 + 25) / 2) ** 0.5)
     assert lc["max_saturated"] == pytest.approx(0.7)  # seed 1's last logged value, not its first
-    assert lc["missed"] == ["saturated 0.70"]
+    assert lc["seeds"] == 2 and lc["missed"] == ["saturated 0.70"]
     assert rs["gap_closed"] == pytest.approx(16 / 35)
     assert rs["collapsed_seeds"] == 1  # the fall of 10 > 35 / 4, after the first fifth
     assert rs["vs_rsac_sd"] is None

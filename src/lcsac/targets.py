@@ -43,11 +43,16 @@ def gather(dirs: list[Path]) -> dict[str, dict[str, list[Path]]]:
     return found
 
 
-def finals(runs: list[Path], column: str) -> np.ndarray:
-    """Each seed's value at the last evaluation step every seed has reached."""
-    curves = [read_eval(run / run_files.EVAL, column) for run in runs]
-    step = min(int(steps[-1]) for steps, _ in curves if len(steps)) if curves else 0
-    return np.array([values[steps == step][0] for steps, values in curves if np.any(steps == step)])
+def finals(runs: list[Path], column: str) -> tuple[np.ndarray, list[Path]]:
+    """Each seed's value at the last evaluation step of the variant's furthest seed; seeds short of it (still
+    running, or stopped) are left out, and said so on stderr."""
+    curves = [(run, *read_eval(run / run_files.EVAL, column)) for run in runs]
+    step = max((int(steps[-1]) for _, steps, _ in curves if len(steps)), default=0)
+    short = [run for run, steps, _ in curves if not np.any(steps == step)]
+    for run in short:
+        print(f"lcsac: leaving out {run}: it has not reached step {step}", file=sys.stderr)
+    kept = [(run, values[steps == step][0]) for run, steps, values in curves if np.any(steps == step)]
+    return np.array([value for _, value in kept]), [run for run, _ in kept]
 
 
 def collapsed(steps: np.ndarray, values: np.ndarray, gap: float) -> bool:
@@ -76,14 +81,16 @@ def rows(dirs: list[Path], metric: str = "return") -> list[dict]:
     for env, variants in gather(dirs).items():
         if SAC not in variants:
             continue
-        sac = finals(variants[SAC], column)
-        oracle = finals(variants[ORACLE], column) if ORACLE in variants else None
-        rsac = finals(variants[RSAC], column) if RSAC in variants else None
+        sac = finals(variants[SAC], column)[0]
+        oracle = finals(variants[ORACLE], column)[0] if ORACLE in variants else None
+        rsac = finals(variants[RSAC], column)[0] if RSAC in variants else None
         gap = float(oracle.mean() - sac.mean()) if oracle is not None else None
         for variant, runs in variants.items():
             if variant in (SAC, ORACLE):
                 continue
-            x = finals(runs, column)
+            x, runs = finals(runs, column)
+            if not len(x):
+                continue
             row = {"env": env, "variant": variant, "seeds": len(x), "final_mean": float(x.mean()),
                    "final_std": float(x.std()), "sac": float(sac.mean()),
                    "oracle": None if oracle is None else float(oracle.mean()), "gap_closed": None,
@@ -138,7 +145,7 @@ def write(results: Path, references: list[Path], metric: str = "return") -> str:
     refs = "".join(f" `{r}`" for r in references)
     (results / "targets.md").write_text(
         f"# {results.name}: the suite's targets ({metric})\n\n{text}\n\n"
-        f"Final step every seed reached. *gap closed*: (candidate − SAC) / (oracle − SAC), target "
+        f"Values at the final step (seeds short of it are left out). *gap closed*: (candidate − SAC) / (oracle − SAC), target "
         f"{GAP_TARGET:.0%}; *× SAC*: where there is no oracle, target {PLAIN_TARGET}; *vs rsac*: difference in "
         f"the two variants' pooled seed std, target ≥ −1; *max saturated*: the worst seed's last encoder update, "
         f"target < {SATURATED_LIMIT}; a collapse: after a fifth of the steps, a seed's evaluation more than "
