@@ -145,7 +145,8 @@ def write(results: Path, references: list[Path], metric: str = "return") -> str:
     refs = "".join(f" `{r}`" for r in references)
     (results / "targets.md").write_text(
         f"# {results.name}: the suite's targets ({metric})\n\n{text}\n\n"
-        f"Values at the final step (seeds short of it are left out). *gap closed*: (candidate − SAC) / (oracle − SAC), target "
+        f"Values at the final step (seeds short of it are left out). *gap closed*: (candidate − SAC) / "
+        f"(oracle − SAC), target "
         f"{GAP_TARGET:.0%}; *× SAC*: where there is no oracle, target {PLAIN_TARGET}; *vs rsac*: difference in "
         f"the two variants' pooled seed std, target ≥ −1; *max saturated*: the worst seed's last encoder update, "
         f"target < {SATURATED_LIMIT}; a collapse: after a fifth of the steps, a seed's evaluation more than "
