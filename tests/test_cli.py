@@ -118,6 +118,8 @@ def test_probe_floor_is_a_frozen_random_encoder_on_the_same_episodes(tmp_path, c
         rows.append(json.loads(capsys.readouterr().out))
     assert -1.0 <= rows[0]["probe_floor"] <= 1.0 and rows[0]["probe_floor"] != rows[0]["probe_r2"]
     assert rows[1] == rows[0]  # the floor encoder is fixed by the run's seed
+    assert json.loads((run / "probe.json").read_text()) == rows[1]  # kept for the suite's targets
+    assert json.loads((sac / "probe.json").read_text()) == rows[2]
     assert rows[2]["probe_r2"] is None and -1.0 <= rows[2]["probe_floor"] <= 1.0  # SAC: the floor alone
     without = main(["probe", str(run), "--episodes", "6", "--out", str(tmp_path / "d.png")])
     assert without == 0 and "probe_floor" not in json.loads(capsys.readouterr().out)

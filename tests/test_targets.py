@@ -1,6 +1,7 @@
 """The suite's targets read off hand-made results directories, with values computed by hand."""
 
 import csv
+import json
 from pathlib import Path
 
 import numpy as np
@@ -90,3 +91,13 @@ def test_summarize_targets_writes_the_table(suite: Path, capsys):
     text = (suite / "targets.md").read_text()
     assert "| E | LC-SAC | 2 | -14.00 ± 1.00 | -41.00 | -6.00 | 77% |" in text
     assert "saturated 0.70" in capsys.readouterr().out
+
+
+def test_probe_and_floor_are_the_seeds_means(suite: Path):
+    for seed, (r2, floor) in enumerate(((0.5, 0.1), (0.3, None))):
+        report = {"probe_r2": r2} | ({"probe_floor": floor} if floor is not None else {})
+        (suite / "E" / "LC-SAC" / f"seed{seed}" / "probe.json").write_text(json.dumps(report))
+    rows = {r["variant"]: r for r in targets.rows([suite])}
+    assert rows["LC-SAC"]["probe_r2"] == pytest.approx(0.4) and rows["LC-SAC"]["probe_floor"] == pytest.approx(0.1)
+    assert rows["rsac"]["probe_r2"] is None
+    assert "| 0.40 (0.10) |" in targets.format_rows(list(rows.values()))

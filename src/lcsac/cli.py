@@ -234,7 +234,7 @@ def _probe(args: argparse.Namespace) -> int:
         raise ConfigError(f"{env_id}: reports no info['hidden_task'], so there is nothing to probe")
     floor = {"probe_floor": samples.floor_r2()} if args.floor else {}
     if agent.acting_encoder is None:
-        print(json.dumps({"step": model.step, "episodes": args.episodes, **result, **floor}))
+        _report_probe(args.run_dir, {"step": model.step, "episodes": args.episodes, **result, **floor})
         return 0
     contexts, tasks, _ = samples.arrays()
     out = args.out or args.run_dir / "contexts.png"
@@ -243,9 +243,15 @@ def _probe(args: argparse.Namespace) -> int:
     fig.savefig(out.with_suffix(".png"), dpi=150)
     fig.savefig(out.with_suffix(".svg"))
     spread = context_spread(contexts, squashed=agent.acting_encoder.squash)
-    print(json.dumps({"step": model.step, "episodes": args.episodes, **result, **floor, **spread,
-                      "figure": str(out.with_suffix(".png"))}))
+    _report_probe(args.run_dir, {"step": model.step, "episodes": args.episodes, **result, **floor, **spread,
+                                 "figure": str(out.with_suffix(".png"))})
     return 0
+
+
+def _report_probe(run_dir: Path, report: dict) -> None:
+    """Print the probe's figures and keep them in the run's probe.json (the suite's targets read it)."""
+    print(json.dumps(report))
+    (run_dir / run_files.PROBE).write_text(json.dumps(report, indent=1) + "\n")
 
 
 def _run(args: argparse.Namespace) -> int:

@@ -9,6 +9,7 @@ EVAL = "eval.csv"
 TRAIN = "train.csv"
 TENSORBOARD = "tb"
 CHECKPOINT = "checkpoint"
+PROBE = "probe.json"  # the last `lcsac probe` of the run (probe_r2, probe_floor with --floor)
 FAILED = "failed.json"  # a grid run that raised: its error, so that summaries skip it and reruns retry it
 TMP, OLD = ".tmp", ".old"  # a checkpoint being written, and the previous one until the swap is done
 
@@ -17,4 +18,5 @@ AGENT = "agent.pt"
 BUFFERS = "buffers.npz"
 META = "meta.json"
 
-RUN_FILES = (CONFIG, EVAL, TRAIN, TENSORBOARD, CHECKPOINT, CHECKPOINT + OLD, CHECKPOINT + TMP, FAILED)
+RUN_FILES = (CONFIG, EVAL, TRAIN, TENSORBOARD, CHECKPOINT, CHECKPOINT + OLD, CHECKPOINT + TMP, FAILED,
+             PROBE)

@@ -12,6 +12,7 @@ not run (the first directory holding an (env, variant) wins).
 from __future__ import annotations
 
 import csv
+import json
 import sys
 from pathlib import Path
 
@@ -74,6 +75,16 @@ def final_saturation(run: Path) -> float | None:
     return float(values[-1]) if values else None
 
 
+def probe_figures(runs: list[Path]) -> tuple[float | None, float | None]:
+    """Mean probe_r2 and probe_floor over the seeds' probe.json (`lcsac probe RUN --floor`), where present."""
+    found = [json.loads((r / run_files.PROBE).read_text()) for r in runs if (r / run_files.PROBE).exists()]
+    means = []
+    for key in ("probe_r2", "probe_floor"):
+        values = [f[key] for f in found if f.get(key) is not None]
+        means.append(float(np.mean(values)) if values else None)
+    return means[0], means[1]
+
+
 def rows(dirs: list[Path], metric: str = "return") -> list[dict]:
     """One row per env and candidate, with the targets it misses in `missed` (empty: all met)."""
     column = METRICS[metric]
@@ -95,6 +106,7 @@ def rows(dirs: list[Path], metric: str = "return") -> list[dict]:
                    "final_std": float(x.std()), "sac": float(sac.mean()),
                    "oracle": None if oracle is None else float(oracle.mean()), "gap_closed": None,
                    "of_sac": None, "vs_rsac_sd": None, "max_saturated": None, "collapsed_seeds": 0, "missed": []}
+            row["probe_r2"], row["probe_floor"] = probe_figures(runs)
             if gap is not None and gap > 0:
                 row["gap_closed"] = (row["final_mean"] - row["sac"]) / gap
                 if row["gap_closed"] < GAP_TARGET:
@@ -126,13 +138,13 @@ def format_rows(table: list[dict]) -> str:
         return "-" if value is None else format(value, spec)
 
     lines = ["| env | variant | seeds | final mean ± std | SAC | oracle | gap closed | × SAC | vs rsac (sd) "
-             "| max saturated | targets |", "|---|---|---|---|---|---|---|---|---|---|---|"]
+             "| max saturated | probe (floor) | targets |", "|---" * 12 + "|"]
     for r in table:
         verdict = "met" if not r["missed"] else "; ".join(r["missed"])
         lines.append(f"| {r['env']} | {r['variant']} | {r['seeds']} | {r['final_mean']:.2f} ± {r['final_std']:.2f} "
                      f"| {r['sac']:.2f} | {f(r['oracle'], '.2f')} | {f(r['gap_closed'], '.0%')} "
                      f"| {f(r['of_sac'], '.2f')} | {f(r['vs_rsac_sd'], '+.1f')} | {f(r['max_saturated'], '.2f')} "
-                     f"| {verdict} |")
+                     f"| {f(r['probe_r2'], '.2f')} ({f(r['probe_floor'], '.2f')}) | {verdict} |")
     return "\n".join(lines)
 
 
@@ -149,6 +161,8 @@ def write(results: Path, references: list[Path], metric: str = "return") -> str:
         f"(oracle − SAC), target "
         f"{GAP_TARGET:.0%}; *× SAC*: where there is no oracle, target {PLAIN_TARGET}; *vs rsac*: difference in "
         f"the two variants' pooled seed std, target ≥ −1; *max saturated*: the worst seed's last encoder update, "
-        f"target < {SATURATED_LIMIT}; a collapse: after a fifth of the steps, a seed's evaluation more than "
+        f"target < {SATURATED_LIMIT}; *probe (floor)*: the seeds' mean probe_r2 and a frozen random "
+        f"encoder's on the same episodes (`lcsac probe RUN --floor`, where it was run); a collapse: after a "
+        f"fifth of the steps, a seed's evaluation more than "
         f"{COLLAPSE_FRACTION:.0%} of the gap below the one before." + (f" Roles from{refs}." if refs else "") + "\n")
     return text
