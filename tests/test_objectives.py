@@ -9,7 +9,7 @@ import torch
 from torch import nn
 
 from lcsac import LCSAC, objectives
-from lcsac.config import Config
+from lcsac.config import Config, ConfigError
 from lcsac.contrastive import InfoNCE
 from lcsac.decoder import RewardDecoder
 
@@ -47,6 +47,37 @@ def test_the_reward_decoder_decodes_the_whole_segment_from_the_last_context():
     assert list(stats) == list(decoder.columns)
 
 
+def test_the_state_term_by_hand_left_out_padding_and_constant_dims():
+    decoder = RewardDecoder(context_dim=1, obs_dim=2, act_dim=1, hidden=2, decode_horizon=1, beta_state=0.5)
+    assert decoder.columns == ("loss_reward", "reward_mae", "loss_state")
+    with torch.no_grad():  # outputs = the last layer's bias: r̂ = 0, Δŝ = (1, 7)
+        decoder.net[4].weight.zero_()
+        decoder.net[4].bias.copy_(torch.tensor([0.0, 1.0, 7.0]))
+    # (s0, s1, a, r) per step; segment B's last step is padding with junk in it
+    a = [[0, 5, 0, -1], [1, 5, 0, -1], [3, 5, 0, -1]]
+    b = [[0, 5, 0, -2], [2, 5, 0, -2], [100, -100, 9, 9]]
+    segment, valid = torch.tensor([a, b], dtype=torch.float32), torch.tensor([[True] * 3, [True, True, False]])
+    # changes of s0 with a successor: 1, 2 (A) and 2 (B): mean 5/3, variance 2/9; errors 0, 1, 1 -> mean 2/3;
+    # s1 never changes, so its error (7 everywhere) is left out
+    context = torch.zeros(2, 1, 1)
+    assert decoder.state_loss(context[:, 0], segment, valid).item() == pytest.approx((2 / 3) / (2 / 9))
+    loss, stats = decoder.loss(context, segment, valid, torch.zeros(2, 1, dtype=torch.long))
+    reward_loss = (3 * 1 + 2 * 4) / 5  # r̂ = 0 against -1 (3 steps) and -2 (2 valid steps)
+    assert stats["loss_reward"].item() == pytest.approx(reward_loss)
+    assert stats["loss_state"].item() == pytest.approx(3.0) and loss.item() == pytest.approx(reward_loss + 1.5)
+
+
+def test_the_state_term_trains_the_context_and_needs_the_reward_objective():
+    torch.manual_seed(0)
+    decoder = RewardDecoder(context_dim=2, obs_dim=3, act_dim=1, hidden=8, beta_state=1.0)
+    context = torch.randn(4, 2, requires_grad=True)
+    decoder.state_loss(context, torch.randn(4, 6, 5), torch.ones(4, 6, dtype=torch.bool)).backward()
+    assert context.grad.abs().sum() > 0
+    with pytest.raises(ConfigError, match="beta_state"):
+        Config.from_dict({"encoder_objective": "infonce", "beta_state": 1.0})
+    assert Config.from_dict({"preset": "paper"}).beta_state == 0.0
+
+
 class MeanReward(nn.Module):
     """A toy objective: the context must give the mean reward of its window (first entry of c)."""
 
@@ -78,3 +109,13 @@ def test_a_new_objective_trains_and_reaches_train_csv_without_touching_the_train
     assert list(rows[0])[6 : 6 + len(expected)] == expected
     assert np.isfinite(float(rows[-1]["loss_mean_reward"]))
     assert "mean_reward" in model.agent.state_dict()
+
+
+def test_the_state_term_trains_in_the_loop_and_reaches_train_csv(tiny, tmp_path):
+    model = LCSAC(tiny(steps=600, env="lcsac/PointDynamics-v0", beta_state=1.0))
+    model.learn(out=tmp_path / "run", progress=False)
+    with (tmp_path / "run" / "train.csv").open() as f:
+        states = [row["loss_state"] for row in csv.DictReader(f) if row.get("loss_state")]
+    assert states and all(np.isfinite(float(v)) and float(v) > 0 for v in states)
+    # a resumed model has the decoder's state outputs (1 + obs_dim) in its checkpoint
+    assert LCSAC.load(tmp_path / "run").agent.objective.net[-1].out_features == 1 + 4

@@ -15,6 +15,8 @@ envs:
   - lcsac/PointGoal-v0
 variants:
   window-10: {window: 10}                # half the window: old dynamics leave it 10 steps after a redraw
+  decode-horizon-5: {decode_horizon: 5}  # decode 5 steps past the window, not 30 (a redraw every 25 steps)
+  window-10-decode-horizon-5: {window: 10, decode_horizon: 5}
   input-norm: {encoder_input_norm: true}
   input-norm-no-squash: {encoder_input_norm: true, context_squash: none}
   critic-layer-norm: {critic_layer_norm: true}

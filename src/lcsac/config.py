@@ -41,7 +41,7 @@ PAPER = {
     "rl_updates_per_step": 1.0, "history_length": 0,
     "context_dim": 5, "context_type": "deterministic", "context_mode": "window", "context_squash": "none",
     "window": 20, "positive": "sar", "encoder_objective": "infonce", "anchors": "last", "horizon": 1,
-    "beta_critic": 0.0, "beta_kl": 0.0, "freeze_encoder": False, "recompute_context": False,
+    "beta_critic": 0.0, "beta_kl": 0.0, "beta_state": 0.0, "freeze_encoder": False, "recompute_context": False,
     "refresh_contexts": False, "encoder_lr": 3e-4, "encoder_hidden": 128, "context_batch_size": 128,
     "context_warmup_updates": 0, "context_update_every": 5000, "context_updates_per_step": 1.0,
     "eval_every": 10_000, "eval_episodes": 10,
@@ -106,6 +106,8 @@ class Config:
                                "after it", low=0)
     beta_critic: float = _opt(0.0, "beta_1: weight of the critic loss in the encoder objective", low=0)
     beta_kl: float = _opt(0.0, "beta_2: weight of KL(q(c|e) || N(0, I)) (probabilistic context)", low=0)
+    beta_state: float = _opt(0.0, "reward objective: weight of decoding each step's change of state too "
+                             "(per-dimension variance-normalised; hidden dynamics)", low=0)
     freeze_encoder: bool = _opt(False, "never train the encoder (reproduces the authors' released code)")
     recompute_context: bool = _opt(False, "recompute c and c' of each SAC batch with the current encoder "
                                    "(window mode; the paper found it unstable, so off by default)")
@@ -184,6 +186,8 @@ class Config:
             if self.encoder_input_norm and not self.uses_context:
                 errors.append(f"encoder_input_norm=True: only LC-SAC's encoder (algo=lcsac) has input statistics; "
                               f"algo={self.algo}")
+            if self.beta_state > 0 and self.encoder_objective != "reward":
+                errors.append(f"beta_state={self.beta_state}: decodes with encoder_objective=reward")
             if self.beta_kl > 0 and self.context_type != "probabilistic":
                 errors.append(f"beta_kl={self.beta_kl}: the KL term needs context_type=probabilistic")
         if errors:

@@ -9,6 +9,16 @@ window's own l steps and `decode_horizon` steps after it, given only (s_p, a_p):
 On a hidden-goal task the reward at a state the window never visited is known only to an agent that
 knows the goal, so this loss cannot be won by encoding the position, unlike in-batch InfoNCE, whose
 negatives differ mostly in state and whose positive is predictable from the window's last step.
+
+With `beta_state` > 0 (VariBAD's state decoder) the same network also predicts each step's change of
+state, Δs_p = s_{p+1} − s_p, wherever both steps are in the segment; each state dimension's error is
+divided by that dimension's variance in the batch (dimensions that do not change are left out), so the term
+reads the same on any scale:
+
+    L = L_R + beta_state · mean over valid p and changing dims j of (D_s(c_t, s_p, a_p)_j − Δs_pj)² / Var(Δs_j)
+
+Where the dynamics are hidden, a step's reward hardly depends on them (PointDynamics: a move of 0.1 changes
+a reward of about −1 by at most 0.1), but its change of state is all dynamics.
 """
 
 from __future__ import annotations
@@ -22,21 +32,28 @@ class RewardDecoder(nn.Module):
     `encoder_objective=reward`."""
 
     state_key = "decoder"  # its name in checkpoints
-    columns = ("loss_reward", "reward_mae")
 
     def __init__(self, context_dim: int, obs_dim: int, act_dim: int, hidden: int = 64,
-                 decode_horizon: int = 1) -> None:
+                 decode_horizon: int = 1, beta_state: float = 0.0) -> None:
         super().__init__()
-        self.obs_dim, self.act_dim = obs_dim, act_dim
+        self.obs_dim, self.act_dim, self.beta_state = obs_dim, act_dim, beta_state
         self.ahead = max(decode_horizon, 1)  # steps after each window it reads
+        self.columns = ("loss_reward", "reward_mae") + (("loss_state",) if beta_state > 0 else ())
+        outputs = 1 + (obs_dim if beta_state > 0 else 0)  # r̂, then Δŝ
         self.net = nn.Sequential(nn.Linear(context_dim + obs_dim + act_dim, hidden), nn.ReLU(),
-                                 nn.Linear(hidden, hidden), nn.ReLU(), nn.Linear(hidden, 1))
+                                 nn.Linear(hidden, hidden), nn.ReLU(), nn.Linear(hidden, outputs))
 
     def loss(self, context: Tensor, segment: Tensor, valid: Tensor, position: Tensor
              ) -> tuple[Tensor, dict[str, Tensor]]:
-        """The objective interface: every reward of the segment from the window's (last) context."""
+        """The objective interface: every reward (and change of state) of the segment from the window's
+        (last) context."""
         loss, error = self(context[:, -1], segment, valid)
-        return loss, {"loss_reward": loss.detach(), "reward_mae": error.detach()}
+        stats = {"loss_reward": loss.detach(), "reward_mae": error.detach()}
+        if self.beta_state > 0:
+            state_loss = self.state_loss(context[:, -1], segment, valid)
+            loss = loss + self.beta_state * state_loss
+            stats["loss_state"] = state_loss.detach()
+        return loss, stats
 
     def forward(self, context: Tensor, transitions: Tensor, valid: Tensor) -> tuple[Tensor, Tensor]:
         """Loss and the mean absolute error of the decoded rewards.
@@ -45,9 +62,26 @@ class RewardDecoder(nn.Module):
         transitions [N, P, |e|]    the segment's (s, a, r), zeros where invalid
         valid       [N, P]         False where there is no transition (padding, another episode)
         """
-        n, p, _ = transitions.shape
-        obs_act = transitions[..., : self.obs_dim + self.act_dim]
-        inputs = torch.cat([context[:, None].expand(n, p, -1), obs_act], dim=-1)
-        error = self.net(inputs)[..., 0] - transitions[..., -1]
+        error = self._decode(context, transitions)[..., 0] - transitions[..., -1]
         weight = valid.float() / valid.sum().clamp(min=1)
         return (error.square() * weight).sum(), (error.abs() * weight).sum()
+
+    def state_loss(self, context: Tensor, transitions: Tensor, valid: Tensor) -> Tensor:
+        """Mean over the steps p with a successor in the segment and over the changing dimensions j of
+        (Δŝ_pj − Δs_pj)² / Var(Δs_j), the variance over those steps of the batch (a constant, no gradient)."""
+        states = transitions[..., : self.obs_dim]
+        delta = states[:, 1:] - states[:, :-1]  # [N, P-1, obs]
+        both = (valid[:, 1:] & valid[:, :-1]).float()[..., None]
+        count = both.sum().clamp(min=1)
+        mean = (delta * both).sum((0, 1)) / count
+        var = (((delta - mean) * both).square().sum((0, 1)) / count).detach()
+        changing = (var > 1e-12).float()
+        error = self._decode(context, transitions)[:, :-1, 1:] - delta
+        per_dim = (error.square() * both).sum((0, 1)) / count / var.clamp(min=1e-12)
+        return (per_dim * changing).sum() / changing.sum().clamp(min=1)
+
+    def _decode(self, context: Tensor, transitions: Tensor) -> Tensor:
+        """D(c, s_p, a_p) at every step p of the segments: [N, P, outputs]."""
+        n, p, _ = transitions.shape
+        obs_act = transitions[..., : self.obs_dim + self.act_dim]
+        return self.net(torch.cat([context[:, None].expand(n, p, -1), obs_act], dim=-1))
