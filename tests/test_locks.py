@@ -12,7 +12,7 @@ from pathlib import Path
 import pytest
 import yaml
 
-from lcsac import LCSAC, lock
+from lcsac import LCSAC, experiments, lock
 from lcsac.cli import main
 from lcsac.lock import LOCK_FILE, DirectoryLock, LockError
 
@@ -191,7 +191,6 @@ def test_status_of_a_results_directory(tiny, tmp_path, capsys):
 def test_a_grid_worker_waits_out_a_foreign_hosts_lock_until_its_heartbeat_is_stale(tmp_path, monkeypatch):
     """A Ray task retried on another node after its node died finds that node's lock: it waits for the
     heartbeat to go stale and takes the run over, instead of giving up on it."""
-    from lcsac import experiments
 
     run = tmp_path / "run"
     write_lock(run, host="dead-node", pid=1)
@@ -235,3 +234,34 @@ def test_a_killed_grid_worker_is_reported_and_the_rerun_resumes_it(tmp_path):
     again = subprocess.run(args, capture_output=True, text=True, timeout=300)
     assert again.returncode == 0, again.stderr
     assert json.loads(again.stdout.splitlines()[-1])["resumed"] == 1
+
+
+def test_ctrl_c_stops_the_grid_with_checkpoints_and_the_rerun_resumes(tmp_path):
+    """SIGINT to the runner (the terminal's Ctrl-C reaches it alone: workers leave its process group): runs
+    not started are cancelled, the run in progress checkpoints at an episode end, exit 130; run again,
+    everything completes."""
+    out = tmp_path / "results"
+    spec = {"name": "stopped", "steps": 1000, "eval_every": 500, "seeds": 3, "base": GRID_BASE,
+            "envs": ["lcsac/PointGoal-v0"],
+            "variants": {"SAC": {"algo": "sac"}}}
+    (tmp_path / "grid.yaml").write_text(yaml.safe_dump(spec))
+    args = [*CLI, "run", str(tmp_path / "grid.yaml"), "--out", str(out), "--workers", "1"]
+    runner = subprocess.Popen(args, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    first = out / "lcsac_PointGoal-v0" / "SAC" / "seed0"
+    deadline = time.time() + 120
+    while time.time() < deadline and not (first / "checkpoint" / "meta.json").exists():
+        time.sleep(0.05)
+    worker = lock.read_holder(first)["pid"]
+    runner.send_signal(signal.SIGINT)
+    outs, err = runner.communicate(timeout=120)
+    assert runner.returncode == 130, err
+    assert "grid stopped: 3 runs not finished" in err and "Traceback" not in err
+    assert json.loads(outs.splitlines()[-1])["stopped"] == 3
+    states = {row["run"]: row["state"] for row in experiments.grid_status(out)}
+    assert states == {"lcsac_PointGoal-v0/SAC/seed0": "partial"}  # the others never started
+    with pytest.raises(ProcessLookupError):  # the worker is gone with the runner
+        os.kill(worker, 0)
+    again = subprocess.run(args, capture_output=True, text=True, timeout=300)
+    assert again.returncode == 0, again.stderr
+    counts = json.loads(again.stdout.splitlines()[-1])
+    assert (counts["resumed"], counts["trained"]) == (1, 2)

@@ -281,8 +281,11 @@ def _run(args: argparse.Namespace) -> int:
     if failed:
         print(f"lcsac: {len(failed)} of {len(runs)} runs failed (recorded as {run_files.FAILED} in each; "
               f"running the grid again retries them)", file=sys.stderr)
-        return 1
-    return 0
+    if counts["stopped"]:
+        print(f"lcsac: grid stopped: {counts['stopped']} runs not finished; the same `lcsac run` resumes them",
+              file=sys.stderr)
+        return 130
+    return 1 if failed else 0
 
 
 def _status(args: argparse.Namespace) -> int:

@@ -24,9 +24,12 @@ and running the grid again retries it. One runner per results directory, one wri
 from __future__ import annotations
 
 import concurrent.futures
+import contextlib
 import json
 import multiprocessing
+import os
 import re
+import signal
 import socket
 import time
 import traceback
@@ -150,6 +153,8 @@ def run_one(run_dir: str, config: dict, threads: int) -> str:
     of a node that died (Ray then retries its task here at once): it is waited for until its heartbeat
     is stale (`lock.STALE_S`), then taken over."""
     path = Path(run_dir)
+    if _STOP is not None and _STOP.is_set():  # queued to this worker before the grid was stopped
+        return "stopped"
     patience = time.monotonic() + lock.STALE_S + 2 * lock.HEARTBEAT_S
     while True:
         try:
@@ -182,6 +187,8 @@ def _train_or_resume(path: Path, config: dict, threads: int) -> str:
     except Exception as e:
         record_failure(path, e)
         return "failed"
+    if model.interrupted:  # a stop signal: checkpointed at an episode end, to be resumed
+        return "stopped"
     return "resumed" if state == "partial" else "trained"
 
 
@@ -210,28 +217,80 @@ def _plan(runs: list[Run], out: Path, progress: bool | None):
 
     todo = [r for r in runs if status(out / r.path) != "complete"]
     counts = {"trained": 0, "resumed": 0, "skipped": len(runs) - len(todo), "failed": 0, "busy": 0,
-              "failures": []}
+              "stopped": 0, "failures": []}
     bar = tqdm(total=len(runs), initial=counts["skipped"], unit="run",
                disable=None if progress is None else not progress)
     return todo, counts, bar
 
 
+_STOP = None  # in a local grid's worker: the runner's stop event (set: start no further run)
+
+
+def _init_worker(stop) -> None:
+    """Pool initializer: a worker leaves the terminal's process group, so a Ctrl-C reaches the runner alone,
+    which passes it on as SIGTERM exactly once per Ctrl-C (the trainer's first signal checkpoints, a second
+    stops at once), and sets `stop` so that a run already queued to the worker does not start."""
+    global _STOP
+    os.setpgrp()
+    _STOP = stop
+
+
+def _sigterm_as_interrupt(signum, frame):
+    raise KeyboardInterrupt
+
+
 def run_local(runs: list[Run], out: Path, workers: int, cores: int, progress: bool | None = None) -> dict[str, int]:
-    """Run the grid `workers` at a time in local processes, each with cores // workers torch threads."""
+    """Run the grid `workers` at a time in local processes, each with cores // workers torch threads.
+
+    Ctrl-C (or SIGTERM) stops the grid: runs not started are cancelled, runs in progress finish their
+    episode and checkpoint (a second Ctrl-C stops them at once); they count as `stopped` and the next
+    `lcsac run` resumes them."""
     threads = max(1, cores // workers)
     todo, counts, bar = _plan(runs, out, progress)
     ctx = multiprocessing.get_context("spawn")
-    with concurrent.futures.ProcessPoolExecutor(max_workers=workers, mp_context=ctx) as pool:
-        futures = {pool.submit(run_one, str(out / r.path), r.config.to_dict(), threads): r for r in todo}
-        for future in concurrent.futures.as_completed(futures):
-            try:
-                result = future.result()
-            except BrokenProcessPool:  # a worker process died (killed from outside)
-                result = "busy: its worker process died (killed?); running the grid again resumes it"
-            _count(counts, out, futures[future], result)
-            bar.update(1)
-    bar.close()
+    previous, stop = signal.signal(signal.SIGTERM, _sigterm_as_interrupt), ctx.Event()
+    try:
+        with concurrent.futures.ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=_init_worker,
+                                                    initargs=(stop,)) as pool:
+            futures = {pool.submit(run_one, str(out / r.path), r.config.to_dict(), threads): r for r in todo}
+            pending, stops = set(futures), 0
+            while pending:
+                try:
+                    done, pending = concurrent.futures.wait(pending, return_when=concurrent.futures.FIRST_COMPLETED)
+                except KeyboardInterrupt:
+                    stops += 1
+                    stop.set()
+                    _stop_workers(pool, pending, stops)
+                    continue
+                for future in done:
+                    _count(counts, out, futures[future], _result(future))
+                    bar.update(1)
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+        bar.close()
     return counts
+
+
+def _result(future: concurrent.futures.Future) -> str:
+    if future.cancelled():
+        return "stopped"
+    try:
+        return future.result()
+    except KeyboardInterrupt:  # a second stop signal ended the run at once, without a checkpoint
+        return "stopped"
+    except BrokenProcessPool:  # a worker process died (killed from outside)
+        return "busy: its worker process died (killed?); running the grid again resumes it"
+
+
+def _stop_workers(pool: concurrent.futures.ProcessPoolExecutor, pending: set, stops: int) -> None:
+    """Cancel the runs not started and pass the stop on to every worker as one SIGTERM."""
+    for future in pending:
+        future.cancel()
+    for process in list((getattr(pool, "_processes", None) or {}).values()):
+        with contextlib.suppress(OSError):  # it may have exited meanwhile
+            os.kill(process.pid, signal.SIGTERM)
+    print("\nlcsac: stopping the grid: runs in progress finish their episode and checkpoint"
+          + (" (again to stop them at once)" if stops == 1 else "; stopping them at once"), flush=True)
 
 
 def run_ray(runs: list[Run], out: Path, workers: int, cores_per_run: int = 1, address: str | None = None,
