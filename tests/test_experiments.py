@@ -68,7 +68,8 @@ def test_local_runner_completes_skips_and_resumes(tmp_path, capsys):
 
     assert main(["run", str(grid), "--out", str(out), "--workers", "2"]) == 0
     counts = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
-    assert counts == {"runs": 4, "trained": 3, "resumed": 1, "skipped": 0, "failed": 0, "busy": 0, "out": str(out)}
+    assert counts == {"runs": 4, "trained": 3, "resumed": 1, "skipped": 0, "failed": 0, "busy": 0, "stopped": 0,
+                      "out": str(out)}
     for r in runs:
         rows = list(csv.DictReader((out / r.path / "eval.csv").open()))
         assert [int(row["step"]) for row in rows] == [0, 150, 300]
@@ -78,6 +79,22 @@ def test_local_runner_completes_skips_and_resumes(tmp_path, capsys):
     assert main(["run", str(grid), "--out", str(out), "--workers", "2"]) == 0
     counts = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
     assert counts["skipped"] == 4 and counts["trained"] == counts["resumed"] == 0
+
+    # the experiment changes under finished runs (as when a default changes): those runs are not the grid's
+    spec = yaml.safe_load(grid.read_text())
+    spec["variants"]["LC-SAC"]["lr"] = 1e-3
+    grid.write_text(yaml.safe_dump(spec))
+    assert main(["run", str(grid), "--out", str(out), "--workers", "2"]) == 1
+    captured = capsys.readouterr()
+    counts = json.loads(captured.out.strip().splitlines()[-1])
+    assert (counts["skipped"], counts["failed"]) == (2, 2)
+    assert "lr: run 0.0003, grid 0.001" in captured.err and "move the run directory away" in captured.err
+    assert [row["state"] for row in experiments.grid_status(out)].count("complete") == 4  # nothing was touched
+    assert set(plotting.collect(out)["lcsac_PointGoal-v0"]) == {"SAC"}  # summaries leave them out
+    spec["variants"]["LC-SAC"].pop("lr")  # the grid as it was: the runs are its own again
+    grid.write_text(yaml.safe_dump(spec))
+    assert main(["run", str(grid), "--out", str(out), "--workers", "2"]) == 0
+    assert set(plotting.collect(out)["lcsac_PointGoal-v0"]) == {"SAC", "LC-SAC"}
 
 
 def synthetic(results: Path) -> None:

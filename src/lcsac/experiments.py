@@ -177,10 +177,14 @@ def _train_or_resume(path: Path, config: dict, threads: int) -> str:
     from lcsac.trainer import LCSAC
 
     state = status(path)
+    config = Config.from_dict({**config, "threads": threads})
+    mismatch = _config_mismatch(path, config)  # a partial run would resume with its own configuration
+    if mismatch:
+        record_failure(path, ConfigError(mismatch))
+        return "failed"
     if state == "complete":
         return "skipped"
     (path / run_files.FAILED).unlink(missing_ok=True)  # a retry
-    config = Config.from_dict({**config, "threads": threads})
     model = LCSAC.load(path, resume=True, threads=threads) if state == "partial" else make_trainer(config)
     try:
         model.learn(out=path, progress=False)
@@ -190,6 +194,23 @@ def _train_or_resume(path: Path, config: dict, threads: int) -> str:
     if model.interrupted:  # a stop signal: checkpointed at an episode end, to be resumed
         return "stopped"
     return "resumed" if state == "partial" else "trained"
+
+
+def _config_mismatch(path: Path, config: Config) -> str | None:
+    """Why the run at `path` is not the grid's run (its checkpoint was made with other fields: a default or
+    the experiment file changed since), or None. Only steps, device and threads may differ."""
+    from lcsac.trainer import RESUMABLE_CHANGES
+
+    meta = _checkpoint_meta(path)
+    if meta is None:
+        return None
+    saved, wanted = Config.from_dict(meta["config"]).to_dict(), config.to_dict()
+    differ = [f"{k}: run {v!r}, grid {wanted[k]!r}" for k, v in saved.items()
+              if k not in RESUMABLE_CHANGES and wanted.get(k) != v]
+    if not differ:
+        return None
+    return (f"the run was made with another configuration than the grid's ({'; '.join(differ)}): a default or "
+            f"the experiment file changed since; move the run directory away, or name the variant anew")
 
 
 def record_failure(run_dir: Path, error: BaseException) -> None:
@@ -212,13 +233,26 @@ def _count(counts: dict, out: Path, run: Run, result: str) -> None:
 
 
 def _plan(runs: list[Run], out: Path, progress: bool | None):
-    """The runs still to do, the counts so far (complete runs are skipped) and a progress bar over all."""
+    """The runs still to do, the counts so far and a progress bar over all. Complete runs are skipped; one
+    made with another configuration than the grid's fails (recorded in its failed.json, nothing else
+    touched), and its failed.json goes again once the grid and the run agree."""
     from tqdm import tqdm
 
-    todo = [r for r in runs if status(out / r.path) != "complete"]
-    counts = {"trained": 0, "resumed": 0, "skipped": len(runs) - len(todo), "failed": 0, "busy": 0,
-              "stopped": 0, "failures": []}
-    bar = tqdm(total=len(runs), initial=counts["skipped"], unit="run",
+    counts = {"trained": 0, "resumed": 0, "skipped": 0, "failed": 0, "busy": 0, "stopped": 0, "failures": []}
+    todo = []
+    for run in runs:
+        path = out / run.path
+        if status(path) != "complete":
+            todo.append(run)
+            continue
+        mismatch = _config_mismatch(path, run.config)
+        if mismatch:
+            record_failure(path, ConfigError(mismatch))
+            _count(counts, out, run, "failed")
+        else:
+            (path / run_files.FAILED).unlink(missing_ok=True)
+            counts["skipped"] += 1
+    bar = tqdm(total=len(runs), initial=len(runs) - len(todo), unit="run",
                disable=None if progress is None else not progress)
     return todo, counts, bar
 
