@@ -265,3 +265,35 @@ def test_ctrl_c_stops_the_grid_with_checkpoints_and_the_rerun_resumes(tmp_path):
     assert again.returncode == 0, again.stderr
     counts = json.loads(again.stdout.splitlines()[-1])
     assert (counts["resumed"], counts["trained"]) == (1, 2)
+
+
+def test_a_grid_worker_whose_runner_was_killed_checkpoints_and_exits(tmp_path):
+    """SIGKILL the runner mid-run: its worker notices, stops its run at an episode end with a checkpoint,
+    releases the lock and exits (instead of idling forever); the rerun resumes the run."""
+    out = tmp_path / "results"
+    spec = {"name": "orphan", "steps": 100000, "eval_every": 500, "seeds": 1, "base": GRID_BASE,
+            "envs": ["lcsac/PointGoal-v0"], "variants": {"SAC": {"algo": "sac"}}}
+    (tmp_path / "grid.yaml").write_text(yaml.safe_dump(spec))
+    args = [*CLI, "run", str(tmp_path / "grid.yaml"), "--out", str(out), "--workers", "1"]
+    runner = subprocess.Popen(args, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    run = out / "lcsac_PointGoal-v0" / "SAC" / "seed0"
+    deadline = time.time() + 120
+    while time.time() < deadline and not (run / "checkpoint" / "meta.json").exists():
+        time.sleep(0.05)
+    worker, first = lock.read_holder(run)["pid"], experiments.run_status(run)["step"]
+    runner.kill()
+    runner.wait()
+
+    def alive() -> bool:  # a zombie (nobody may reap an orphan here) counts as gone
+        try:
+            return Path(f"/proc/{worker}/stat").read_text().rsplit(")", 1)[1].split()[0] != "Z"
+        except OSError:
+            return False
+
+    deadline = time.time() + 60
+    while time.time() < deadline and alive():
+        time.sleep(0.2)
+    assert not alive(), "the orphaned worker is still alive"
+    assert not (run / ".lock").exists()  # released, not left behind by a dead process
+    assert experiments.status(run) == "partial"
+    assert experiments.run_status(run)["step"] > first  # checkpointed again on its way out

@@ -31,6 +31,7 @@ import os
 import re
 import signal
 import socket
+import threading
 import time
 import traceback
 from concurrent.futures.process import BrokenProcessPool
@@ -159,7 +160,11 @@ def run_one(run_dir: str, config: dict, threads: int) -> str:
     while True:
         try:
             with lock.hold(path):
-                return _train_or_resume(path, config, threads)
+                _TRAINING.set()
+                try:
+                    return _train_or_resume(path, config, threads)
+                finally:
+                    _TRAINING.clear()
         except lock.LockError as e:  # another process is writing this run: not ours to record anything in
             holder = lock.read_holder(path)
             if holder and holder.get("host") != socket.gethostname() and time.monotonic() < patience:
@@ -258,15 +263,31 @@ def _plan(runs: list[Run], out: Path, progress: bool | None):
 
 
 _STOP = None  # in a local grid's worker: the runner's stop event (set: start no further run)
+_TRAINING = threading.Event()  # in a worker: a run is training
 
 
 def _init_worker(stop) -> None:
     """Pool initializer: a worker leaves the terminal's process group, so a Ctrl-C reaches the runner alone,
     which passes it on as SIGTERM exactly once per Ctrl-C (the trainer's first signal checkpoints, a second
-    stops at once), and sets `stop` so that a run already queued to the worker does not start."""
+    stops at once), and sets `stop` so that a run already queued to the worker does not start. A watchdog
+    ends the worker when the runner is gone (killed): a run in progress first stops as on a Ctrl-C."""
     global _STOP
     os.setpgrp()
     _STOP = stop
+    threading.Thread(target=_watch_runner, args=(os.getppid(),), daemon=True).start()
+
+
+def _watch_runner(runner: int, every: float = 1.0) -> None:
+    signalled = False
+    while True:
+        time.sleep(every)
+        if os.getppid() == runner:
+            continue
+        if not _TRAINING.is_set():  # idle, or the run has checkpointed and returned: nobody waits for us
+            os._exit(0)
+        if not signalled:
+            os.kill(os.getpid(), signal.SIGTERM)  # the trainer finishes the episode and checkpoints
+            signalled = True
 
 
 def _sigterm_as_interrupt(signum, frame):
