@@ -2,14 +2,16 @@
 
 import csv
 import dataclasses
+import json
 
 import numpy as np
 import pytest
 import torch
+import yaml
 from torch import nn
 
-from lcsac import LCSAC, objectives
-from lcsac.config import Config, ConfigError
+from lcsac import LCSAC, experiments, objectives
+from lcsac.config import Config
 from lcsac.contrastive import InfoNCE
 from lcsac.decoder import RewardDecoder
 
@@ -67,15 +69,14 @@ def test_the_state_term_by_hand_left_out_padding_and_constant_dims():
     assert stats["loss_state"].item() == pytest.approx(3.0) and loss.item() == pytest.approx(reward_loss + 1.5)
 
 
-def test_the_state_term_trains_the_context_and_needs_the_reward_objective():
+def test_the_state_term_trains_the_context_and_is_on_by_default_off_in_the_paper():
     torch.manual_seed(0)
     decoder = RewardDecoder(context_dim=2, obs_dim=3, act_dim=1, hidden=8, beta_state=1.0)
     context = torch.randn(4, 2, requires_grad=True)
     decoder.state_loss(context, torch.randn(4, 6, 5), torch.ones(4, 6, dtype=torch.bool)).backward()
     assert context.grad.abs().sum() > 0
-    with pytest.raises(ConfigError, match="beta_state"):
-        Config.from_dict({"encoder_objective": "infonce", "beta_state": 1.0})
-    assert Config.from_dict({"preset": "paper"}).beta_state == 0.0
+    assert Config().beta_state == 1.0 and Config.from_dict({"preset": "paper"}).beta_state == 0.0
+    assert "loss_state" not in objectives.build(Config(encoder_objective="infonce"), 3, 1).columns
 
 
 class MeanReward(nn.Module):
@@ -119,3 +120,20 @@ def test_the_state_term_trains_in_the_loop_and_reaches_train_csv(tiny, tmp_path)
     assert states and all(np.isfinite(float(v)) and float(v) > 0 for v in states)
     # a resumed model has the decoder's state outputs (1 + obs_dim) in its checkpoint
     assert LCSAC.load(tmp_path / "run").agent.objective.net[-1].out_features == 1 + 4
+
+
+def test_a_run_saved_before_the_state_decoder_existed_loads_as_it_ran(tiny, tmp_path):
+    """Its config.yaml and checkpoint lack beta_state: it ran without the state decoder (LEGACY), so it
+    loads with beta_state=0 and its decoder fits, though today's default is 1."""
+    run = tmp_path / "old"
+    LCSAC(tiny(steps=300, beta_state=0.0)).learn(out=run, progress=False)
+    config = yaml.safe_load((run / "config.yaml").read_text())
+    del config["beta_state"]
+    (run / "config.yaml").write_text(yaml.safe_dump(config))
+    meta = json.loads((run / "checkpoint" / "meta.json").read_text())
+    del meta["config"]["beta_state"]
+    (run / "checkpoint" / "meta.json").write_text(json.dumps(meta))
+    model = LCSAC.load(run, resume=True)
+    assert model.config.beta_state == 0.0 and model.agent.objective.net[-1].out_features == 1
+    assert experiments._config_mismatch(run, tiny(steps=300, beta_state=0.0)) is None
+    assert "beta_state: run 0.0, grid 1.0" in experiments._config_mismatch(run, tiny(steps=300))

@@ -47,6 +47,8 @@ PAPER = {
     "eval_every": 10_000, "eval_episodes": 10,
 }
 PRESETS: dict[str, dict[str, Any]] = {"lcsac": {}, "paper": PAPER}
+# Fields whose default changed after they were added: the value a run saved before they existed ran with.
+LEGACY = {"beta_state": 0.0}
 
 
 @dataclass
@@ -106,8 +108,8 @@ class Config:
                                "after it", low=0)
     beta_critic: float = _opt(0.0, "beta_1: weight of the critic loss in the encoder objective", low=0)
     beta_kl: float = _opt(0.0, "beta_2: weight of KL(q(c|e) || N(0, I)) (probabilistic context)", low=0)
-    beta_state: float = _opt(0.0, "reward objective: weight of decoding each step's change of state too "
-                             "(per-dimension variance-normalised; hidden dynamics)", low=0)
+    beta_state: float = _opt(1.0, "reward objective: weight of decoding each step's change of state too "
+                             "(per-dimension variance-normalised; hidden dynamics; unused by infonce)", low=0)
     freeze_encoder: bool = _opt(False, "never train the encoder (reproduces the authors' released code)")
     recompute_context: bool = _opt(False, "recompute c and c' of each SAC batch with the current encoder "
                                    "(window mode; the paper found it unstable, so off by default)")
@@ -186,8 +188,6 @@ class Config:
             if self.encoder_input_norm and not self.uses_context:
                 errors.append(f"encoder_input_norm=True: only LC-SAC's encoder (algo=lcsac) has input statistics; "
                               f"algo={self.algo}")
-            if self.beta_state > 0 and self.encoder_objective != "reward":
-                errors.append(f"beta_state={self.beta_state}: decodes with encoder_objective=reward")
             if self.beta_kl > 0 and self.context_type != "probabilistic":
                 errors.append(f"beta_kl={self.beta_kl}: the KL term needs context_type=probabilistic")
         if errors:
@@ -210,11 +210,13 @@ class Config:
 
     # ------------------------------------------------------------------ conversion
     @classmethod
-    def from_dict(cls, values: dict[str, Any], base: Config | None = None) -> Config:
+    def from_dict(cls, values: dict[str, Any], base: Config | None = None, saved: bool = False) -> Config:
         """`base` (or the defaults) updated with `values`; unknown keys and bad values raise ConfigError.
 
         A `preset` among `values` is applied first (its fields replace those of `base`), then the other values.
-        """
+        `saved`: `values` is a run's whole config as saved (config.yaml, a checkpoint): a LEGACY field it lacks
+        ran with its LEGACY value, not with today's default."""
+        values = {**{k: v for k, v in LEGACY.items() if k not in values}, **values} if saved else values
         known = {f.name: f for f in fields(cls)}
         unknown = [k for k in values if k not in known]
         if unknown:
@@ -239,14 +241,14 @@ class Config:
         Path(path).write_text(yaml.safe_dump(self.to_dict(), sort_keys=False))
 
     @classmethod
-    def from_yaml(cls, path: str | Path, base: Config | None = None) -> Config:
+    def from_yaml(cls, path: str | Path, base: Config | None = None, saved: bool = False) -> Config:
         try:
             data = yaml.safe_load(Path(path).read_text()) or {}
         except yaml.YAMLError as e:
             raise ConfigError(f"{path}: not valid YAML ({e.__class__.__name__})") from None
         if not isinstance(data, dict):
             raise ConfigError(f"{path}: expected a mapping of config keys to values")
-        return cls.from_dict(data, base)
+        return cls.from_dict(data, base, saved)
 
     def replace(self, **values: Any) -> Config:
         return Config.from_dict(values, base=self)
@@ -291,6 +293,8 @@ PRESETS["lcsac"] = {key: defaults()[key] for key in PAPER}  # switching back fro
 
 # Where the lcsac defaults depart from the paper, and the measurement that says why (README, "Defaults").
 DEPARTURES: dict[str, str] = {
+    "beta_state": "PointDynamics, 50k, 2 seeds: every=25 -16.0 +- 2.3 against -24.4 (seed 0), per episode -10.2 "
+                  "+- 0.3 against -13.0; PointGoal -8.7 +- 0.4 against -8.5 (screen 7; the paper has none)",
     "encoder_objective": "PointGoal, 20k steps, 2 seeds, same schedule: reward decoding -11.7 +- 1.6, InfoNCE "
                          "-23.0 +- 2.7 (docs/results/screens)",
     "encoder_lr": "with 3e-4 no variant beat SAC in 20k steps (-30 to -38, screen 1); with 3e-3, -10 to -13",
@@ -347,10 +351,8 @@ def _annotation(f: dataclasses.Field) -> str:
 
 def check_annotations(cls: type) -> None:
     """Every field of dataclass `cls` has an annotation the validators know (else TypeError, at import)."""
-    unknown = [f"{f.name}: {_annotation(f)}" for f in fields(cls) if _annotation(f) not in FIELD_TYPES]
-    if unknown:
-        raise TypeError(f"{cls.__name__}: no validator for the annotation of {', '.join(unknown)}; "
-                        f"known: {', '.join(FIELD_TYPES)}")
+    if unknown := [f"{f.name}: {_annotation(f)}" for f in fields(cls) if _annotation(f) not in FIELD_TYPES]:
+        raise TypeError(f"{cls.__name__}: no validator for {', '.join(unknown)}; known: {', '.join(FIELD_TYPES)}")
 
 
 check_annotations(Config)

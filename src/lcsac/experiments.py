@@ -41,7 +41,7 @@ from pathlib import Path
 import yaml
 
 from lcsac import lock, run_files
-from lcsac.config import Config, ConfigError
+from lcsac.config import LEGACY, Config, ConfigError
 
 KEYS = {"name", "steps", "eval_every", "seeds", "base", "envs", "variants", "description"}
 
@@ -209,9 +209,11 @@ def _config_mismatch(path: Path, config: Config) -> str | None:
     meta = _checkpoint_meta(path)
     if meta is None:
         return None
-    saved, wanted = Config.from_dict(meta["config"]).to_dict(), config.to_dict()
+    saved, wanted = Config.from_dict(meta["config"], saved=True).to_dict(), config.to_dict()
+    # the LEGACY fields (a default that changed) belong to LC-SAC's encoder objective: SAC and rsac never read them
+    ignored = set(RESUMABLE_CHANGES) | (set() if config.uses_context else set(LEGACY))
     differ = [f"{k}: run {v!r}, grid {wanted[k]!r}" for k, v in saved.items()
-              if k not in RESUMABLE_CHANGES and wanted.get(k) != v]
+              if k not in ignored and wanted.get(k) != v]
     if not differ:
         return None
     return (f"the run was made with another configuration than the grid's ({'; '.join(differ)}): a default or "

@@ -118,7 +118,7 @@ def rows(dirs: list[Path], metric: str = "return") -> list[dict]:
                 row["of_sac"] = row["final_mean"] / row["sac"] if row["sac"] > 0 else None
                 if row["of_sac"] is not None and row["of_sac"] < PLAIN_TARGET:
                     row["missed"].append(f"{row['of_sac']:.2f} x SAC < {PLAIN_TARGET}")
-            if rsac is not None and variant != RSAC:
+            if rsac is not None and variant != RSAC and min(len(rsac), len(x)) >= 2:  # a spread to measure in
                 sd = float(np.sqrt((x.var() + rsac.var()) / 2))  # pooled over the two variants' seeds
                 if sd > 0:
                     row["vs_rsac_sd"] = (row["final_mean"] - float(rsac.mean())) / sd
@@ -160,7 +160,8 @@ def write(results: Path, references: list[Path], metric: str = "return") -> str:
         f"Values at the final step (seeds short of it are left out). *gap closed*: (candidate − SAC) / "
         f"(oracle − SAC), target "
         f"{GAP_TARGET:.0%}; *× SAC*: where there is no oracle, target {PLAIN_TARGET}; *vs rsac*: difference in "
-        f"the two variants' pooled seed std, target ≥ −1; *max saturated*: the worst seed's last encoder update, "
+        f"the two variants' pooled seed std (each with ≥ 2 seeds), target ≥ −1; *max saturated*: the worst "
+        f"seed's last encoder update, "
         f"target < {SATURATED_LIMIT}; *probe (floor)*: the seeds' mean probe_r2 and a frozen random "
         f"encoder's on the same episodes (`lcsac probe RUN --floor`, where it was run); a collapse: after a "
         f"fifth of the steps, a seed's evaluation more than "

@@ -317,14 +317,14 @@ class LCSAC:
         run_dir = Path(run_dir)
         if not (run_dir / run_files.CONFIG).exists():
             raise ConfigError(f"{run_dir}: not a run directory (no {run_files.CONFIG})")
-        config = Config.from_yaml(run_dir / run_files.CONFIG)
+        config = Config.from_yaml(run_dir / run_files.CONFIG, saved=True)
         changes = {k: v for k, v in {**overrides, "device": device}.items() if v is not None}
         if set(changes) - set(RESUMABLE_CHANGES):
             raise ConfigError(f"a resumed run may change only {', '.join(RESUMABLE_CHANGES)}; "
                               f"got {', '.join(sorted(set(changes) - set(RESUMABLE_CHANGES)))}")
         config = config.replace(**changes) if changes else config
         state, meta, arrays = checkpoint.load(run_dir / run_files.CHECKPOINT, config.device, with_arrays=resume)
-        saved = Config.from_dict(meta["config"])
+        saved = Config.from_dict(meta["config"], saved=True)
         differ = [f"{k}: checkpoint {v!r}, now {getattr(config, k)!r}" for k, v in saved.to_dict().items()
                   if k not in RESUMABLE_CHANGES and getattr(config, k) != v]
         if differ:

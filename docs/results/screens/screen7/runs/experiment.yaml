@@ -1,0 +1,19 @@
+name: state_decoding
+steps: 50000
+eval_every: 2000
+seeds: 2
+base:
+  algo: lcsac
+  eval_episodes: 20
+  checkpoint_every: 10000
+envs:
+- lcsac/PointDynamics-v0?every=25
+- lcsac/PointDynamics-v0
+- lcsac/PointGoal-v0
+variants:
+  state-decoding:
+    beta_state: 1.0
+  state-decoding-horizon-5:
+    beta_state: 1.0
+    decode_horizon: 5
+scale: 1.0
