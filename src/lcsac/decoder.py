@@ -46,11 +46,12 @@ class RewardDecoder(nn.Module):
     def loss(self, context: Tensor, segment: Tensor, valid: Tensor, position: Tensor
              ) -> tuple[Tensor, dict[str, Tensor]]:
         """The objective interface: every reward (and change of state) of the segment from the window's
-        (last) context."""
-        loss, error = self(context[:, -1], segment, valid)
+        (last) context, decoded in one pass."""
+        decoded = self._decode(context[:, -1], segment)
+        loss, error = self._reward_loss(decoded, segment, valid)
         stats = {"loss_reward": loss.detach(), "reward_mae": error.detach()}
         if self.beta_state > 0:
-            state_loss = self.state_loss(context[:, -1], segment, valid)
+            state_loss = self._state_loss(decoded, segment, valid)
             loss = loss + self.beta_state * state_loss
             stats["loss_state"] = state_loss.detach()
         return loss, stats
@@ -62,13 +63,26 @@ class RewardDecoder(nn.Module):
         transitions [N, P, |e|]    the segment's (s, a, r), zeros where invalid
         valid       [N, P]         False where there is no transition (padding, another episode)
         """
-        error = self._decode(context, transitions)[..., 0] - transitions[..., -1]
-        weight = valid.float() / valid.sum().clamp(min=1)
-        return (error.square() * weight).sum(), (error.abs() * weight).sum()
+        return self._reward_loss(self._decode(context, transitions), transitions, valid)
 
     def state_loss(self, context: Tensor, transitions: Tensor, valid: Tensor) -> Tensor:
         """Mean over the steps p with a successor in the segment and over the changing dimensions j of
         (Δŝ_pj − Δs_pj)² / Var(Δs_j), the variance over those steps of the batch (a constant, no gradient)."""
+        return self._state_loss(self._decode(context, transitions), transitions, valid)
+
+    def _decode(self, context: Tensor, transitions: Tensor) -> Tensor:
+        """D(c, s_p, a_p) at every step p of the segments: [N, P, outputs] (r̂, then Δŝ)."""
+        n, p, _ = transitions.shape
+        obs_act = transitions[..., : self.obs_dim + self.act_dim]
+        return self.net(torch.cat([context[:, None].expand(n, p, -1), obs_act], dim=-1))
+
+    @staticmethod
+    def _reward_loss(decoded: Tensor, transitions: Tensor, valid: Tensor) -> tuple[Tensor, Tensor]:
+        error = decoded[..., 0] - transitions[..., -1]
+        weight = valid.float() / valid.sum().clamp(min=1)
+        return (error.square() * weight).sum(), (error.abs() * weight).sum()
+
+    def _state_loss(self, decoded: Tensor, transitions: Tensor, valid: Tensor) -> Tensor:
         states = transitions[..., : self.obs_dim]
         delta = states[:, 1:] - states[:, :-1]  # [N, P-1, obs]
         both = (valid[:, 1:] & valid[:, :-1]).float()[..., None]
@@ -76,12 +90,6 @@ class RewardDecoder(nn.Module):
         mean = (delta * both).sum((0, 1)) / count
         var = (((delta - mean) * both).square().sum((0, 1)) / count).detach()
         changing = (var > 1e-12).float()
-        error = self._decode(context, transitions)[:, :-1, 1:] - delta
+        error = decoded[:, :-1, 1:] - delta
         per_dim = (error.square() * both).sum((0, 1)) / count / var.clamp(min=1e-12)
         return (per_dim * changing).sum() / changing.sum().clamp(min=1)
-
-    def _decode(self, context: Tensor, transitions: Tensor) -> Tensor:
-        """D(c, s_p, a_p) at every step p of the segments: [N, P, outputs]."""
-        n, p, _ = transitions.shape
-        obs_act = transitions[..., : self.obs_dim + self.act_dim]
-        return self.net(torch.cat([context[:, None].expand(n, p, -1), obs_act], dim=-1))
