@@ -19,6 +19,7 @@ import time
 RUNS = {
     "sac": {"algo": "sac"},
     "lcsac": {"algo": "lcsac"},
+    "lcsac-no-state": {"algo": "lcsac", "beta_state": 0.0},  # the defaults before the state decoder
     "lcsac-paper": {"algo": "lcsac", "preset": "paper"},
     "rsac": {"algo": "rsac"},
     "rsac-separate": {"algo": "rsac", "critic_encoder": "separate"},
