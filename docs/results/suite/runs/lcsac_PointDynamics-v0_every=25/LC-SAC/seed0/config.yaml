@@ -30,6 +30,7 @@ horizon: 1
 decode_horizon: 30
 beta_critic: 0.0
 beta_kl: 0.0
+beta_state: 1.0
 freeze_encoder: false
 recompute_context: false
 refresh_contexts: true
