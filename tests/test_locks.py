@@ -210,20 +210,28 @@ def test_a_grid_worker_waits_out_a_foreign_hosts_lock_until_its_heartbeat_is_sta
         sleeper.wait()
 
 
-def test_a_killed_grid_worker_is_reported_and_the_rerun_resumes_it(tmp_path):
-    """SIGKILL the worker that holds a run's lock: the runner says which run was lost and exits 1 instead
-    of a traceback; run again, the run resumes (the dead worker's lock is taken over)."""
+def start_sac_grid(tmp_path, name: str, seeds: int, steps: int, eval_every: int, base: dict,
+                   **popen) -> tuple[subprocess.Popen, list[str], Path, Path]:
+    """`lcsac run` of a one-worker SAC grid on PointGoal, started in the background; returns once its first
+    run has a checkpoint: (runner, the command, results dir, that run's dir)."""
     out = tmp_path / "results"
-    spec = {"name": "killed", "steps": 3000, "eval_every": 1000, "seeds": 1,
-            "base": {**GRID_BASE, "checkpoint_every": 500}, "envs": ["lcsac/PointGoal-v0"],
-            "variants": {"SAC": {"algo": "sac"}}}
+    spec = {"name": name, "steps": steps, "eval_every": eval_every, "seeds": seeds, "base": base,
+            "envs": ["lcsac/PointGoal-v0"], "variants": {"SAC": {"algo": "sac"}}}
     (tmp_path / "grid.yaml").write_text(yaml.safe_dump(spec))
     args = [*CLI, "run", str(tmp_path / "grid.yaml"), "--out", str(out), "--workers", "1"]
-    runner = subprocess.Popen(args, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    runner = subprocess.Popen(args, **popen)
     run = out / "lcsac_PointGoal-v0" / "SAC" / "seed0"
     deadline = time.time() + 120
     while time.time() < deadline and not (run / "checkpoint" / "meta.json").exists():
         time.sleep(0.05)
+    return runner, args, out, run
+
+
+def test_a_killed_grid_worker_is_reported_and_the_rerun_resumes_it(tmp_path):
+    """SIGKILL the worker that holds a run's lock: the runner says which run was lost and exits 1 instead
+    of a traceback; run again, the run resumes (the dead worker's lock is taken over)."""
+    runner, args, _, run = start_sac_grid(tmp_path, "killed", 1, 3000, 1000, {**GRID_BASE, "checkpoint_every": 500},
+                                          stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     holder = lock.read_holder(run)
     assert holder is not None and holder["pid"] != runner.pid  # the worker holds the run, the runner the grid
     os.kill(holder["pid"], signal.SIGKILL)
@@ -240,17 +248,8 @@ def test_ctrl_c_stops_the_grid_with_checkpoints_and_the_rerun_resumes(tmp_path):
     """SIGINT to the runner (the terminal's Ctrl-C reaches it alone: workers leave its process group): runs
     not started are cancelled, the run in progress checkpoints at an episode end, exit 130; run again,
     everything completes."""
-    out = tmp_path / "results"
-    spec = {"name": "stopped", "steps": 1000, "eval_every": 500, "seeds": 3, "base": GRID_BASE,
-            "envs": ["lcsac/PointGoal-v0"],
-            "variants": {"SAC": {"algo": "sac"}}}
-    (tmp_path / "grid.yaml").write_text(yaml.safe_dump(spec))
-    args = [*CLI, "run", str(tmp_path / "grid.yaml"), "--out", str(out), "--workers", "1"]
-    runner = subprocess.Popen(args, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    first = out / "lcsac_PointGoal-v0" / "SAC" / "seed0"
-    deadline = time.time() + 120
-    while time.time() < deadline and not (first / "checkpoint" / "meta.json").exists():
-        time.sleep(0.05)
+    runner, args, out, first = start_sac_grid(tmp_path, "stopped", 3, 1000, 500, GRID_BASE,
+                                              stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     worker = lock.read_holder(first)["pid"]
     runner.send_signal(signal.SIGINT)
     outs, err = runner.communicate(timeout=120)
@@ -270,16 +269,8 @@ def test_ctrl_c_stops_the_grid_with_checkpoints_and_the_rerun_resumes(tmp_path):
 def test_a_grid_worker_whose_runner_was_killed_checkpoints_and_exits(tmp_path):
     """SIGKILL the runner mid-run: its worker notices, stops its run at an episode end with a checkpoint,
     releases the lock and exits (instead of idling forever); the rerun resumes the run."""
-    out = tmp_path / "results"
-    spec = {"name": "orphan", "steps": 100000, "eval_every": 500, "seeds": 1, "base": GRID_BASE,
-            "envs": ["lcsac/PointGoal-v0"], "variants": {"SAC": {"algo": "sac"}}}
-    (tmp_path / "grid.yaml").write_text(yaml.safe_dump(spec))
-    args = [*CLI, "run", str(tmp_path / "grid.yaml"), "--out", str(out), "--workers", "1"]
-    runner = subprocess.Popen(args, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    run = out / "lcsac_PointGoal-v0" / "SAC" / "seed0"
-    deadline = time.time() + 120
-    while time.time() < deadline and not (run / "checkpoint" / "meta.json").exists():
-        time.sleep(0.05)
+    runner, _, _, run = start_sac_grid(tmp_path, "orphan", 1, 100000, 500, GRID_BASE,
+                                       stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     worker, first = lock.read_holder(run)["pid"], experiments.run_status(run)["step"]
     runner.kill()
     runner.wait()

@@ -115,7 +115,11 @@ def _checkpoint_meta(run_dir: Path) -> dict | None:
 
 def status(run_dir: Path) -> str:
     """'complete', 'partial' (a checkpoint to resume from) or 'new' (a failed run counts by its checkpoint)."""
-    meta = _checkpoint_meta(run_dir)
+    return _state(_checkpoint_meta(run_dir))
+
+
+def _state(meta: dict | None) -> str:
+    """`status` of a run from its checkpoint's meta.json (None: no checkpoint)."""
     if meta is None:
         return "new"
     return "complete" if meta.get("complete") else "partial"
@@ -181,9 +185,9 @@ def _train_or_resume(path: Path, config: dict, threads: int) -> str:
     from lcsac.baselines import make_trainer
     from lcsac.trainer import LCSAC
 
-    state = status(path)
-    config = Config.from_dict({**config, "threads": threads})
-    mismatch = _config_mismatch(path, config)  # a partial run would resume with its own configuration
+    meta = _checkpoint_meta(path)
+    state, config = _state(meta), Config.from_dict({**config, "threads": threads})
+    mismatch = _config_mismatch(meta, config)  # a partial run would resume with its own configuration
     if mismatch:
         record_failure(path, ConfigError(mismatch))
         return "failed"
@@ -201,22 +205,21 @@ def _train_or_resume(path: Path, config: dict, threads: int) -> str:
     return "resumed" if state == "partial" else "trained"
 
 
-def _config_mismatch(path: Path, config: Config) -> str | None:
-    """Why the run at `path` is not the grid's run (its checkpoint was made with other fields: a default or
-    the experiment file changed since), or None. Only steps, device and threads may differ."""
-    from lcsac.trainer import RESUMABLE_CHANGES
+def _config_mismatch(meta: dict | None, config: Config) -> str | None:
+    """Why the run whose checkpoint `meta` is is not the grid's run (its checkpoint was made with other
+    fields: a default or the experiment file changed since), or None. Only steps, device and threads may
+    differ."""
+    from lcsac.trainer import RESUMABLE_CHANGES, config_changes
 
-    meta = _checkpoint_meta(path)
     if meta is None:
         return None
-    saved, wanted = Config.from_dict(meta["config"], saved=True).to_dict(), config.to_dict()
     # the LEGACY fields (a default that changed) belong to LC-SAC's encoder objective: SAC and rsac never read them
     ignored = set(RESUMABLE_CHANGES) | (set() if config.uses_context else set(LEGACY))
-    differ = [f"{k}: run {v!r}, grid {wanted[k]!r}" for k, v in saved.items()
-              if k not in ignored and wanted.get(k) != v]
-    if not differ:
+    changes = config_changes(Config.from_dict(meta["config"], saved=True), config, ignored)
+    if not changes:
         return None
-    return (f"the run was made with another configuration than the grid's ({'; '.join(differ)}): a default or "
+    differ = "; ".join(f"{k}: run {v!r}, grid {x!r}" for k, (v, x) in changes.items())
+    return (f"the run was made with another configuration than the grid's ({differ}): a default or "
             f"the experiment file changed since; move the run directory away, or name the variant anew")
 
 
@@ -249,10 +252,11 @@ def _plan(runs: list[Run], out: Path, progress: bool | None):
     todo = []
     for run in runs:
         path = out / run.path
-        if status(path) != "complete":
+        meta = _checkpoint_meta(path)
+        if _state(meta) != "complete":
             todo.append(run)
             continue
-        mismatch = _config_mismatch(path, run.config)
+        mismatch = _config_mismatch(meta, run.config)
         if mismatch:
             record_failure(path, ConfigError(mismatch))
             _count(counts, out, run, "failed")

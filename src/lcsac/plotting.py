@@ -40,18 +40,27 @@ def _last(path: Path, column: str) -> float | None:
     return float(values[-1]) if len(values) else None
 
 
+def run_dirs(results: Path) -> list[tuple[str, str, Path]]:
+    """(env, variant, run dir) of every `<env>/<variant>/seed*/eval.csv` under `results`, by path; a run
+    that failed (its failed.json) is left out, and said so on stderr."""
+    found = []
+    for path in sorted(Path(results).glob(f"*/*/seed*/{run_files.EVAL}")):
+        if (path.parent / run_files.FAILED).exists():
+            print(f"lcsac: leaving out {path.parent.relative_to(results)}: it failed "
+                  f"(see its {run_files.FAILED})", file=sys.stderr)
+            continue
+        found.append((path.parts[-4], path.parts[-3], path.parent))
+    return found
+
+
 def collect(results: Path, metric: str = "return") -> dict[str, dict[str, Curve]]:
     """{env: {variant: Curve}} over every `<env>/<variant>/seed*/eval.csv` under `results`; a run that
     failed (its failed.json) is left out, and said so on stderr."""
     column = METRICS[metric]
     grouped: dict[tuple[str, str], list[tuple[np.ndarray, np.ndarray]]] = {}
     extras: dict[tuple[str, str], tuple[list[float], list[float]]] = {}
-    for path in sorted(results.glob(f"*/*/seed*/{run_files.EVAL}")):
-        env, variant = path.parts[-4], path.parts[-3]
-        if (path.parent / run_files.FAILED).exists():
-            print(f"lcsac: leaving out {path.parent.relative_to(results)}: it failed "
-                  f"(see its {run_files.FAILED})", file=sys.stderr)
-            continue
+    for env, variant, run in run_dirs(results):
+        path = run / run_files.EVAL
         steps, values = read_eval(path, column)
         if len(steps):
             grouped.setdefault((env, variant), []).append((steps, values))

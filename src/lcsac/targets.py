@@ -19,7 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from lcsac import run_files
-from lcsac.plotting import METRICS, read_eval
+from lcsac.plotting import METRICS, read_eval, run_dirs
 
 SAC, ORACLE, RSAC = "SAC", "oracle", "rsac"
 GAP_TARGET = 0.6  # a candidate closes at least this fraction of the SAC-to-oracle gap
@@ -34,11 +34,8 @@ def gather(dirs: list[Path]) -> dict[str, dict[str, list[Path]]]:
     found: dict[str, dict[str, list[Path]]] = {}
     for results in dirs:
         here: dict[tuple[str, str], list[Path]] = {}
-        for path in sorted(Path(results).glob(f"*/*/seed*/{run_files.EVAL}")):
-            if (path.parent / run_files.FAILED).exists():
-                print(f"lcsac: leaving out {path.parent}: it failed", file=sys.stderr)
-                continue
-            here.setdefault((path.parts[-4], path.parts[-3]), []).append(path.parent)
+        for env, variant, run in run_dirs(Path(results)):
+            here.setdefault((env, variant), []).append(run)
         for (env, variant), runs in here.items():
             found.setdefault(env, {}).setdefault(variant, runs)
     return found

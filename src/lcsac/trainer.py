@@ -18,6 +18,7 @@ import sys
 import threading
 import time
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import torch
@@ -32,6 +33,12 @@ from lcsac.policy import Policy
 from lcsac.run_state import RunState, restore_run, save_run
 
 RESUMABLE_CHANGES = ("steps", "device", "threads")  # config fields a resume may change
+
+
+def config_changes(saved: Config, now: Config, ignore=RESUMABLE_CHANGES) -> dict[str, tuple[Any, Any]]:
+    """field -> (saved value, value now) for every field outside `ignore` where a run's saved config and the
+    config it is resumed (or re-run) with differ."""
+    return {k: (v, getattr(now, k)) for k, v in saved.to_dict().items() if k not in ignore and getattr(now, k) != v}
 DEAD_SATURATED, DEAD_STD = 0.95, 1e-3  # a context this saturated, or with this little spread, is dead
 
 
@@ -325,8 +332,7 @@ class LCSAC:
         config = config.replace(**changes) if changes else config
         state, meta, arrays = checkpoint.load(run_dir / run_files.CHECKPOINT, config.device, with_arrays=resume)
         saved = Config.from_dict(meta["config"], saved=True)
-        differ = [f"{k}: checkpoint {v!r}, now {getattr(config, k)!r}" for k, v in saved.to_dict().items()
-                  if k not in RESUMABLE_CHANGES and getattr(config, k) != v]
+        differ = [f"{k}: checkpoint {v!r}, now {x!r}" for k, (v, x) in config_changes(saved, config).items()]
         if differ:
             raise checkpoint.CheckpointError(f"{run_dir}: {run_files.CONFIG} does not match the checkpoint "
                                              f"({'; '.join(differ)})")
