@@ -5,7 +5,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from lcsac.config import SECTIONS, Config, ConfigError, check_annotations, describe_fields, sections
+from lcsac.config import Config, ConfigError, check_annotations
+from lcsac.config_help import SECTIONS, describe_fields, sections
 
 
 def test_sac_defaults_are_the_papers_and_the_preset_gives_the_rest():

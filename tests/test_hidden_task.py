@@ -6,7 +6,8 @@ import pytest
 import torch
 
 from lcsac import envs
-from lcsac.config import DEPARTURES, PAPER, Config, paper_differences
+from lcsac.config import PAPER, Config
+from lcsac.config_help import DEPARTURES, paper_differences
 from lcsac.decoder import RewardDecoder
 from lcsac.envs.wrappers import TransitionHistory
 from lcsac.probe import probe_r2, quadratic_features

@@ -15,7 +15,8 @@ from pathlib import Path
 from lcsac import lock, run_files
 from lcsac.baselines import make_trainer
 from lcsac.checkpoint import CheckpointError
-from lcsac.config import SB3_ALGOS, Config, ConfigError, describe_fields
+from lcsac.config import SB3_ALGOS, Config, ConfigError
+from lcsac.config_help import describe_fields
 from lcsac.envs import EnvError, describe
 from lcsac.trainer import LCSAC, TrainingError
 from lcsac.use import export_command, load_for_eval, rollout_command

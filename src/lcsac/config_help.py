@@ -1,0 +1,69 @@
+"""How the config fields are explained: `lcsac train --help` grouped by section, and where the lcsac
+defaults depart from the paper with the measurement that says why (README, "Defaults").
+
+The fields themselves, their defaults and validation live in `lcsac.config`.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import fields
+from typing import Any
+
+from lcsac.config import PAPER, Config, defaults
+
+# `lcsac train --help` groups the fields: each section starts at its first field (fields are in section order).
+SECTIONS = (("run", "preset"), ("SAC (paper eqs. 6-8)", "batch_size"),
+            ("context encoder and its objective (paper eqs. 4-5)", "context_dim"),
+            ("recurrent SAC (algo=rsac)", "segment_length"),
+            ("schedule (Algorithm 1)", "update_start"), ("evaluation, logs and checkpoints", "eval_every"))
+
+
+def sections() -> dict[str, list[dataclasses.Field]]:
+    """section title -> its fields, in order."""
+    starts = dict((first, title) for title, first in SECTIONS)
+    grouped: dict[str, list[dataclasses.Field]] = {}
+    title = SECTIONS[0][0]
+    for f in fields(Config):
+        title = starts.get(f.name, title)
+        grouped.setdefault(title, []).append(f)
+    return grouped
+
+
+# Where the lcsac defaults depart from the paper, and the measurement that says why (README, "Defaults").
+DEPARTURES: dict[str, str] = {
+    "beta_state": "PointDynamics, 50k, 2 seeds: every=25 -16.0 +- 2.3 against -24.4 (seed 0), per episode -10.2 "
+                  "+- 0.3 against -13.0; PointGoal -8.7 +- 0.4 against -8.5 (screen 7; the paper has none)",
+    "encoder_objective": "PointGoal, 20k steps, 2 seeds, same schedule: reward decoding -11.7 +- 1.6, InfoNCE "
+                         "-23.0 +- 2.7 (docs/results/screens)",
+    "encoder_lr": "with 3e-4 no variant beat SAC in 20k steps (-30 to -38, screen 1); with 3e-3, -10 to -13",
+    "encoder_hidden": "the LSTM is the encoder update's cost (21 ms at 128, 7 ms at 64, 1 thread); at 128 the "
+                      "reward decoder did not learn in 2000 updates (loss 0.054 vs 0.007)",
+    "context_warmup_updates": "no warm-up: -15.0 +- 3.6 at 20k; with it -11.7 +- 1.6 (screen 2)",
+    "context_updates_per_step": "keeps LC-SAC within 2x SAC per env step; 500 updates every 5000 steps give "
+                                "-10.5 +- 2.2 at 20k (screen 2)",
+    "refresh_contexts": "contexts as stored at collection time: -18.6 +- 0.4 at 20k; refreshed -11.7 +- 1.6 "
+                        "(screen 3)",
+    "context_squash": "unbounded contexts make SAC diverge on PointGoal (|c| ~ 16 after one burst)",
+}
+
+
+def paper_differences() -> dict[str, tuple[Any, Any]]:
+    """field -> (lcsac default, paper value) for every field where the two differ."""
+    d = defaults()
+    return {key: (d[key], value) for key, value in PAPER.items() if d[key] != value}
+
+
+def describe_fields() -> str:
+    """Every config field with its default and help, for `lcsac train --help`; where the paper's value
+    differs, it is given with the measured reason for the departure."""
+    lines = []
+    differ, default_of = paper_differences(), defaults()
+    for title, section in sections().items():
+        lines.append(f"\n {title}:")
+        for f in section:
+            allowed = f" {{{'|'.join(f.metadata['choices'])}}}" if f.metadata["choices"] else ""
+            lines.append(f"  {f.name}{allowed} = {default_of[f.name]!r}\n      {f.metadata['help']}")
+            if f.name in differ:
+                lines.append(f"      paper: {differ[f.name][1]!r} ({DEPARTURES.get(f.name, 'see README')})")
+    return "\n".join(lines)
