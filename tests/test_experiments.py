@@ -67,7 +67,13 @@ def test_local_runner_completes_skips_and_resumes(tmp_path, capsys):
     assert model.interrupted and experiments.status(out / first.path) == "partial"
 
     assert main(["run", str(grid), "--out", str(out), "--workers", "2"]) == 0
-    counts = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    printed = capsys.readouterr().out
+    counts = json.loads(printed.strip().splitlines()[-1])
+    # no terminal (a log file): one line per finished run, numbered, with its path and result
+    finished = [line.split() for line in printed.splitlines() if line.startswith("lcsac: ")]
+    assert sorted(line[2] for line in finished) == ["1/4", "2/4", "3/4", "4/4"]
+    assert sorted(line[-1] for line in finished) == ["resumed", "trained", "trained", "trained"]
+    assert f"{first.path}:" in {line[3] for line in finished if line[-1] == "resumed"}
     assert counts == {"runs": 4, "trained": 3, "resumed": 1, "skipped": 0, "failed": 0, "busy": 0, "stopped": 0,
                       "out": str(out)}
     for r in runs:

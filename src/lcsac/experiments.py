@@ -232,14 +232,20 @@ def record_failure(run_dir: Path, error: BaseException) -> None:
                                                         "host": socket.gethostname()}, indent=1))
 
 
-def _count(counts: dict, out: Path, run: Run, result: str) -> None:
-    """Add a run's result to the counts; failures (and busy runs) go to counts['failures'] with why."""
+def _count(counts: dict, out: Path, run: Run, result: str, bar=None) -> None:
+    """Add a run's result to the counts; failures (and busy runs) go to counts['failures'] with why. With a
+    progress `bar`, advance it; where it is off for want of a terminal (a log file), print one line instead."""
     if result == "failed":
         why = json.loads((out / run.path / run_files.FAILED).read_text())["error"]
         counts["failures"].append((str(run.path), why))
     elif result.startswith("busy"):
         counts["failures"].append((str(run.path), result))
     counts[result.split(":")[0]] += 1
+    if bar is not None:
+        bar.update(1)
+        if bar.disable and bar.lines:  # tqdm neither draws nor counts then
+            done = sum(counts[k] for k in ("trained", "resumed", "skipped", "failed", "busy", "stopped"))
+            print(f"lcsac: {time.strftime('%H:%M:%S')} {done}/{bar.total} {run.path}: {result}", flush=True)
 
 
 def _plan(runs: list[Run], out: Path, progress: bool | None):
@@ -265,6 +271,7 @@ def _plan(runs: list[Run], out: Path, progress: bool | None):
             counts["skipped"] += 1
     bar = tqdm(total=len(runs), initial=len(runs) - len(todo), unit="run",
                disable=None if progress is None else not progress)
+    bar.lines = progress is None  # no terminal to draw on (a log file): one line per finished run instead
     return todo, counts, bar
 
 
@@ -324,8 +331,7 @@ def run_local(runs: list[Run], out: Path, workers: int, cores: int, progress: bo
                     _stop_workers(pool, pending, stops)
                     continue
                 for future in done:
-                    _count(counts, out, futures[future], _result(future))
-                    bar.update(1)
+                    _count(counts, out, futures[future], _result(future), bar)
     finally:
         signal.signal(signal.SIGTERM, previous)
         bar.close()
@@ -376,8 +382,7 @@ def run_ray(runs: list[Run], out: Path, workers: int, cores_per_run: int = 1, ad
         pending = list(refs)
         while pending:
             done, pending = ray.wait(pending, num_returns=1)
-            _count(counts, out, refs[done[0]], ray.get(done[0]))
-            bar.update(1)
+            _count(counts, out, refs[done[0]], ray.get(done[0]), bar)
         bar.close()
         return counts
     finally:
