@@ -2,6 +2,7 @@
 (rsac, its shared and separate critic encoders) against lcsac SAC.
 
     python benchmarks/context_cost.py [--env lcsac/PointGoal-v0] [--steps 10000] [--threads 1] [--repeats 2]
+                                      [--set max_episode_steps=200 ...]
 
 Each configuration trains in a fresh child process through the whole loop of Algorithm 1 (acting, both
 buffers, SAC bursts, encoder bursts, context refreshes), with evaluation off, from `--start` random steps to
@@ -51,7 +52,12 @@ def main() -> None:
     parser.add_argument("--threads", type=int, default=1)
     parser.add_argument("--repeats", type=int, default=2)
     parser.add_argument("--only", nargs="*", default=None, choices=list(RUNS))
+    parser.add_argument("--set", nargs="*", default=[], metavar="KEY=VALUE",
+                        help="config fields for every run, e.g. max_episode_steps=200 (cheetah-vel's protocol)")
     args = parser.parse_args()
+    from lcsac import Config
+
+    common = dict(Config.parse_assignment(text) for text in args.set)
     names = args.only or list(RUNS)
     best: dict[str, float] = {}
     warmup: dict[str, float] = {}
@@ -59,12 +65,12 @@ def main() -> None:
     for _ in range(args.repeats):
         for name in names:  # alternating, one at a time, each in a fresh process
             with concurrent.futures.ProcessPoolExecutor(1, mp_context=ctx) as pool:
-                seconds, start_s = pool.submit(timed_run, args.env, RUNS[name], args.start, args.steps,
+                seconds, start_s = pool.submit(timed_run, args.env, {**common, **RUNS[name]}, args.start, args.steps,
                                                args.threads).result()
             best[name] = min(best.get(name, float("inf")), seconds)
             warmup[name] = min(warmup.get(name, float("inf")), start_s)
-    print(f"{args.env}, {args.steps} timed steps after {args.start} random ones, {args.threads} thread(s), "
-          f"best of {args.repeats}")
+    print(f"{args.env}{''.join(' ' + t for t in args.set)}, {args.steps} timed steps after {args.start} random "
+          f"ones, {args.threads} thread(s), best of {args.repeats}")
     print(f"{'run':12} {'env steps/s':>12} {'ms/step':>8} {'vs sac':>7} {'start s':>8}")
     for name in names:
         ratio = f"{best[name] / best['sac']:.2f}x" if "sac" in best else "-"
