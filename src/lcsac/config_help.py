@@ -33,7 +33,8 @@ def sections() -> dict[str, list[dataclasses.Field]]:
 # Where the lcsac defaults depart from the paper, and the measurement that says why (README, "Defaults").
 DEPARTURES: dict[str, str] = {
     "beta_state": "PointDynamics, 50k: every=25 -15.0 +- 2.3 (5 seeds) against -24.4 (seed 0), per episode -10.2 "
-                  "+- 0.2 (5) against -13.0; PointGoal -9.13 +- 0.96 against -9.14 +- 0.81 (5 seeds; the paper has none)",
+                  "+- 0.2 (5) against -13.0; PointGoal -9.13 +- 0.96 against -9.14 +- 0.81 (5 seeds; the paper "
+                  "has none)",
     "encoder_objective": "PointGoal, 20k steps, 2 seeds, same schedule: reward decoding -11.7 +- 1.6, InfoNCE "
                          "-23.0 +- 2.7 (docs/results/screens)",
     "encoder_lr": "with 3e-4 no variant beat SAC in 20k steps (-30 to -38, screen 1); with 3e-3, -10 to -13",
