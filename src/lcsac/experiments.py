@@ -244,7 +244,7 @@ def _count(counts: dict, out: Path, run: Run, result: str, bar=None) -> None:
     if bar is not None:
         bar.update(1)
         if bar.disable and bar.lines:  # tqdm neither draws nor counts then
-            done = sum(counts[k] for k in ("trained", "resumed", "skipped", "failed", "busy", "stopped"))
+            done = sum(n for kind, n in counts.items() if kind != "failures")  # every result counted so far
             print(f"lcsac: {time.strftime('%H:%M:%S')} {done}/{bar.total} {run.path}: {result}", flush=True)
 
 
