@@ -52,6 +52,7 @@ def test_gap_rsac_saturation_and_collapse_by_hand(suite: Path):
     assert lc["vs_rsac_sd"] == pytest.approx((-14 + 25) / ((1 + 25) / 2) ** 0.5)
     assert lc["max_saturated"] == pytest.approx(0.7)  # seed 1's last logged value, not its first
     assert lc["seeds"] == 2 and lc["missed"] == ["saturated 0.70"]
+    assert lc["seed_scores"] == pytest.approx([28 / 35, 26 / 35])  # each seed against the means of SAC, oracle
     assert rs["gap_closed"] == pytest.approx(16 / 35)
     assert rs["collapsed_seeds"] == 1  # the fall of 10 > 35 / 4, after the first fifth
     assert rs["vs_rsac_sd"] is None
@@ -73,6 +74,7 @@ def test_without_an_oracle_a_candidate_is_read_against_sac(tmp_path: Path):
     (row,) = targets.rows([tmp_path])
     assert row["gap_closed"] is None and row["of_sac"] == pytest.approx(0.85)
     assert row["missed"] == ["0.85 x SAC < 0.9"]
+    assert row["seed_scores"] == pytest.approx([0.85])
 
 
 def test_reference_supplies_the_roles_and_failed_runs_are_left_out(suite: Path, tmp_path: Path):
@@ -91,6 +93,7 @@ def test_summarize_targets_writes_the_table(suite: Path, capsys):
     text = (suite / "targets.md").read_text()
     assert "| E | LC-SAC | 2 | -14.00 ± 1.00 | -41.00 | -6.00 | 77% |" in text
     assert "saturated 0.70" in capsys.readouterr().out
+    assert "![targets](targets.png)" in text and (suite / "targets.png").stat().st_size > 10_000
 
 
 def test_probe_and_floor_are_the_seeds_means(suite: Path):

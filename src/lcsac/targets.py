@@ -102,10 +102,12 @@ def rows(dirs: list[Path], metric: str = "return") -> list[dict]:
             row = {"env": env, "variant": variant, "seeds": len(x), "final_mean": float(x.mean()),
                    "final_std": float(x.std()), "sac": float(sac.mean()),
                    "oracle": None if oracle is None else float(oracle.mean()), "gap_closed": None,
-                   "of_sac": None, "vs_rsac_sd": None, "max_saturated": None, "collapsed_seeds": 0, "missed": []}
+                   "of_sac": None, "vs_rsac_sd": None, "max_saturated": None, "collapsed_seeds": 0, "missed": [],
+                   "seed_scores": []}
             row["probe_r2"], row["probe_floor"] = probe_figures(runs)
             if gap is not None and gap > 0:
                 row["gap_closed"] = (row["final_mean"] - row["sac"]) / gap
+                row["seed_scores"] = [(float(v) - row["sac"]) / gap for v in x]
                 if row["gap_closed"] < GAP_TARGET:
                     row["missed"].append(f"gap {row['gap_closed']:.0%} < {GAP_TARGET:.0%}")
                 row["collapsed_seeds"] = sum(collapsed(*read_eval(r / run_files.EVAL, column), gap) for r in runs)
@@ -113,6 +115,7 @@ def rows(dirs: list[Path], metric: str = "return") -> list[dict]:
                     row["missed"].append(f"collapse in {row['collapsed_seeds']}/{len(runs)} seeds")
             elif oracle is None and row["sac"] != 0:
                 row["of_sac"] = row["final_mean"] / row["sac"] if row["sac"] > 0 else None
+                row["seed_scores"] = [float(v) / row["sac"] for v in x] if row["sac"] > 0 else []
                 if row["of_sac"] is not None and row["of_sac"] < PLAIN_TARGET:
                     row["missed"].append(f"{row['of_sac']:.2f} x SAC < {PLAIN_TARGET}")
             if rsac is not None and variant != RSAC and min(len(rsac), len(x)) >= 2:  # a spread to measure in
@@ -145,15 +148,56 @@ def format_rows(table: list[dict]) -> str:
     return "\n".join(lines)
 
 
+def figure(table: list[dict]):
+    """One panel per env: each candidate's score against its target, a bar for the seeds' mean and a dot per
+    seed; the score is the share of the SAC-to-oracle gap closed (0: SAC, 1: the oracle), or, where there is
+    no oracle, the fraction of SAC's final mean."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    envs = list(dict.fromkeys(r["env"] for r in table))
+    fig, axes = plt.subplots(len(envs), 1, figsize=(6.4, 0.9 + 0.42 * max(len(table), 2)), squeeze=False,
+                             gridspec_kw={"height_ratios": [sum(r["env"] == e for r in table) for e in envs]})
+    for ax, env in zip(axes[:, 0], envs, strict=True):
+        here = [r for r in table if r["env"] == env]
+        plain = here[0]["gap_closed"] is None
+        score, target = ("of_sac", PLAIN_TARGET) if plain else ("gap_closed", GAP_TARGET)
+        for i, r in enumerate(here):
+            value = r[score]
+            if value is None:
+                continue
+            ax.barh(i, value, color="tab:green" if not r["missed"] else "tab:orange", alpha=0.6, height=0.6)
+            ax.plot(r["seed_scores"], [i] * len(r["seed_scores"]), "k.", markersize=5)
+            label = f"{value:.2f}" if plain else f"{value:.0%}"
+            ax.text(max([value, 0, *r["seed_scores"]]) + 0.02, i, label, va="center", fontsize=8)
+        ax.axvline(target, color="k", linestyle="--", linewidth=1)
+        scores = [v for r in here for v in [r[score] or 0, *r["seed_scores"]]]
+        ax.set_xlim(min(0, *scores) - 0.05, max(1, *scores) + 0.15)
+        ax.axvline(0, color="gray", linewidth=0.8)
+        ax.set_yticks(range(len(here)), [f"{r['variant']} ({r['seeds']})" for r in here], fontsize=8)
+        ax.invert_yaxis()
+        ax.set_title(env, fontsize=9)
+        ax.set_xlabel("× SAC's final mean" if plain else "share of the gap from SAC (0) to the oracle (1) closed",
+                      fontsize=8)
+        ax.tick_params(labelsize=8)
+        ax.grid(axis="x", alpha=0.3)
+    fig.tight_layout()
+    return fig
+
+
 def write(results: Path, references: list[Path], metric: str = "return") -> str:
     """targets.md in `results`; returns its table ('' when no env has a SAC run to measure against)."""
     table = rows([results, *references], metric)
     if not table:
         return ""
     text = format_rows(table)
+    fig = figure(table)
+    fig.savefig(results / "targets.png", dpi=150)
     refs = "".join(f" `{r}`" for r in references)
     (results / "targets.md").write_text(
-        f"# {results.name}: the suite's targets ({metric})\n\n{text}\n\n"
+        f"# {results.name}: the suite's targets ({metric})\n\n{text}\n\n![targets](targets.png)\n\n"
         f"Values at the final step (seeds short of it are left out). *gap closed*: (candidate − SAC) / "
         f"(oracle − SAC), target "
         f"{GAP_TARGET:.0%}; *× SAC*: where there is no oracle, target {PLAIN_TARGET}; *vs rsac*: difference in "
@@ -162,5 +206,7 @@ def write(results: Path, references: list[Path], metric: str = "return") -> str:
         f"target < {SATURATED_LIMIT}; *probe (floor)*: the seeds' mean probe_r2 and a frozen random "
         f"encoder's on the same episodes (`lcsac probe RUN --floor`, where it was run); a collapse: after a "
         f"fifth of the steps, a seed's evaluation more than "
-        f"{COLLAPSE_FRACTION:.0%} of the gap below the one before." + (f" Roles from{refs}." if refs else "") + "\n")
+        f"{COLLAPSE_FRACTION:.0%} of the gap below the one before. In the figure, a bar per candidate "
+        f"(green: every target met, orange: one missed), a dot per seed, the target dashed."
+        + (f" Roles from{refs}." if refs else "") + "\n")
     return text
