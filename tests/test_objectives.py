@@ -10,7 +10,7 @@ import torch
 import yaml
 from torch import nn
 
-from lcsac import LCSAC, experiments, objectives
+from lcsac import LCSAC, envs, experiments, objectives
 from lcsac.config import Config
 from lcsac.contrastive import InfoNCE
 from lcsac.decoder import RewardDecoder
@@ -67,6 +67,41 @@ def test_the_state_term_by_hand_left_out_padding_and_constant_dims():
     reward_loss = (3 * 1 + 2 * 4) / 5  # r̂ = 0 against -1 (3 steps) and -2 (2 valid steps)
     assert stats["loss_reward"].item() == pytest.approx(reward_loss)
     assert stats["loss_state"].item() == pytest.approx(3.0) and loss.item() == pytest.approx(reward_loss + 1.5)
+
+
+def test_the_variance_floor_by_hand_keeps_a_dim_that_hardly_moves_from_swamping_the_term():
+    # one segment of 3 steps; changes of s0: 1, 3 (variance 1), of s1: 0, 0.002 (variance 1e-6)
+    segment = torch.tensor([[[0, 0, 0, 0], [1, 0, 0, 0], [4, 0.002, 0, 0]]], dtype=torch.float32)
+    valid, context = torch.ones(1, 3, dtype=torch.bool), torch.zeros(1, 1)
+    losses = {}
+    for floor in (0.0, 0.01):
+        decoder = RewardDecoder(context_dim=1, obs_dim=2, act_dim=1, hidden=2, beta_state=1.0, state_var_floor=floor)
+        with torch.no_grad():  # Δŝ = (2, 0) everywhere: errors (-1, 1) on s0, (0, -0.002) on s1
+            decoder.net[4].weight.zero_()
+            decoder.net[4].bias.copy_(torch.tensor([0.0, 2.0, 0.0]))
+        losses[floor] = decoder.state_loss(context, segment, valid).item()
+    assert losses[0.0] == pytest.approx((1 + 2e-6 / 1e-6) / 2, rel=1e-3)  # s1's tiny error counts double s0's
+    v1 = 0.01 * (1 + 1e-6) / 2  # floored at 1 % of the mean variance
+    assert losses[0.01] == pytest.approx((1 + 2e-6 / v1) / 2, rel=1e-3)
+    assert Config().state_var_floor == 0.01
+
+
+def test_the_variance_floor_does_not_bind_on_the_point_tasks():
+    """Where every changing dim moves alike (the point's x and y), the floor leaves the term as it was."""
+    env, rng = envs.make("lcsac/PointDynamics-v0"), np.random.default_rng(0)
+    obs, _ = env.reset(seed=0)
+    steps = []
+    for _ in range(40):
+        act = rng.uniform(-1, 1, 2).astype(np.float32)
+        steps.append(np.concatenate([obs, act, [0.0]]))
+        obs = env.step(act)[0]
+    segment = torch.tensor(np.array(steps), dtype=torch.float32).reshape(4, 10, -1)
+    valid, context = torch.ones(4, 10, dtype=torch.bool), torch.randn(4, 5)
+    torch.manual_seed(0)
+    plain = RewardDecoder(5, 4, 2, beta_state=1.0)
+    floored = RewardDecoder(5, 4, 2, beta_state=1.0, state_var_floor=0.01)
+    floored.load_state_dict(plain.state_dict())
+    assert floored.state_loss(context, segment, valid).item() == plain.state_loss(context, segment, valid).item()
 
 
 def test_the_state_term_trains_the_context_and_is_on_by_default_off_in_the_paper():

@@ -48,7 +48,7 @@ PAPER = {
 }
 PRESETS: dict[str, dict[str, Any]] = {"lcsac": {}, "paper": PAPER}
 # Fields whose default changed after they were added: the value a run saved before they existed ran with.
-LEGACY = {"beta_state": 0.0}
+LEGACY = {"beta_state": 0.0, "state_var_floor": 0.0}
 
 
 @dataclass
@@ -110,6 +110,9 @@ class Config:
     beta_kl: float = _opt(0.0, "beta_2: weight of KL(q(c|e) || N(0, I)) (probabilistic context)", low=0)
     beta_state: float = _opt(1.0, "reward objective: weight of decoding each step's change of state too "
                              "(per-dimension variance-normalised; hidden dynamics; unused by infonce)", low=0)
+    state_var_floor: float = _opt(0.01, "beta_state: floor each dimension's Var(delta s) at this fraction of the "
+                                  "mean over the changing ones, so one that hardly ever moves (an untouched "
+                                  "object on Meta-World) cannot swamp the loss (0: no floor)", low=0)
     freeze_encoder: bool = _opt(False, "never train the encoder (reproduces the authors' released code)")
     recompute_context: bool = _opt(False, "recompute c and c' of each SAC batch with the current encoder "
                                    "(window mode; the paper found it unstable, so off by default)")

@@ -15,7 +15,12 @@ state, Δs_p = s_{p+1} − s_p, wherever both steps are in the segment; each sta
 divided by that dimension's variance in the batch (dimensions that do not change are left out), so the term
 reads the same on any scale:
 
-    L = L_R + beta_state · mean over valid p and changing dims j of (D_s(c_t, s_p, a_p)_j − Δs_pj)² / Var(Δs_j)
+    L = L_R + beta_state · mean over valid p and changing dims j of (D_s(c_t, s_p, a_p)_j − Δs_pj)² / V_j,
+    V_j = max(Var(Δs_j), state_var_floor · mean over changing dims k of Var(Δs_k))
+
+The floor matters where a dimension hardly ever changes: on Meta-World reach an untouched object's position
+jitters by ~1e-6 (variance 1e-8 against the hand's 6e-6), and without the floor the few such dims drove the
+term to 1e5-1e6 within 15k steps, drowned the reward loss and left a near-constant context.
 
 Where the dynamics are hidden, a step's reward hardly depends on them (PointDynamics: a move of 0.1 changes
 a reward of about −1 by at most 0.1), but its change of state is all dynamics.
@@ -34,9 +39,10 @@ class RewardDecoder(nn.Module):
     state_key = "decoder"  # its name in checkpoints
 
     def __init__(self, context_dim: int, obs_dim: int, act_dim: int, hidden: int = 64,
-                 decode_horizon: int = 1, beta_state: float = 0.0) -> None:
+                 decode_horizon: int = 1, beta_state: float = 0.0, state_var_floor: float = 0.0) -> None:
         super().__init__()
         self.obs_dim, self.act_dim, self.beta_state = obs_dim, act_dim, beta_state
+        self.state_var_floor = state_var_floor
         self.ahead = max(decode_horizon, 1)  # steps after each window it reads
         self.columns = ("loss_reward", "reward_mae") + (("loss_state",) if beta_state > 0 else ())
         outputs = 1 + (obs_dim if beta_state > 0 else 0)  # r̂, then Δŝ
@@ -67,7 +73,8 @@ class RewardDecoder(nn.Module):
 
     def state_loss(self, context: Tensor, transitions: Tensor, valid: Tensor) -> Tensor:
         """Mean over the steps p with a successor in the segment and over the changing dimensions j of
-        (Δŝ_pj − Δs_pj)² / Var(Δs_j), the variance over those steps of the batch (a constant, no gradient)."""
+        (Δŝ_pj − Δs_pj)² / V_j, V_j the variance over those steps of the batch (a constant, no gradient),
+        floored at `state_var_floor` times its mean over the changing dims."""
         return self._state_loss(self._decode(context, transitions), transitions, valid)
 
     def _decode(self, context: Tensor, transitions: Tensor) -> Tensor:
@@ -90,6 +97,7 @@ class RewardDecoder(nn.Module):
         mean = (delta * both).sum((0, 1)) / count
         var = (((delta - mean) * both).square().sum((0, 1)) / count).detach()
         changing = (var > 1e-12).float()
+        floor = self.state_var_floor * (var * changing).sum() / changing.sum().clamp(min=1)
         error = decoded[:, :-1, 1:] - delta
-        per_dim = (error.square() * both).sum((0, 1)) / count / var.clamp(min=1e-12)
+        per_dim = (error.square() * both).sum((0, 1)) / count / torch.maximum(var, floor).clamp(min=1e-12)
         return (per_dim * changing).sum() / changing.sum().clamp(min=1)
