@@ -119,6 +119,7 @@ def main() -> None:
             torch.manual_seed(seed)
             agent = Agent(cfg, source.env.observation_space, source.env.action_space)
             agent.context_buffer.load_state_dict(source.agent.context_buffer.state_dict())
+            agent.update_input_statistics()  # encoder_input_norm: the statistics of this D_c, as in training
             done, busy = 0, 0.0
             for target in checkpoints:
                 start = time.perf_counter()
