@@ -1,0 +1,16 @@
+# Issue 18, part 2 on the slow row: Meta-World reach with the object start fixed (nothing in the observation
+# names the goal). With the state decoder's variance floored (state_var_floor, this screen's base) LC-SAC's
+# context lives on reach, but SAC then collapses on it (seed 0: success 0.45 at 20k, 0 from 30k on, the
+# policy's entropy falling to -5, return 270 at 40k). One lever at a time against that, 50k steps, seed 0,
+# the suite's protocol (20 evaluation episodes every 10k); the base is LC-SAC seed 0 of suite/reach_fixed.yaml
+# (the same configuration) and SAC and the oracle come from there too, read at 50k.
+name: reach_levers
+steps: 50000
+eval_every: 10000
+seeds: 1
+base: {algo: lcsac, eval_episodes: 20, checkpoint_every: 10000}
+envs: ["metaworld/reach-v3-10?object=fixed"]
+variants:
+  encoder-ema: {encoder_ema: 0.002}        # SAC sees a slowly moving encoder's contexts, not a jump per burst
+  critic-layer-norm: {critic_layer_norm: true}  # RLPD's and BRO's stable critic
+  autotune-alpha: {autotune_alpha: true}   # alpha tuned to an entropy target instead of 0.2 against rewards of 0-10
