@@ -86,6 +86,31 @@ def test_the_variance_floor_by_hand_keeps_a_dim_that_hardly_moves_from_swamping_
     assert Config().state_var_floor == 0.01
 
 
+def test_standardized_state_targets_give_the_raw_loss_with_gradients_that_do_not_grow_as_variance_shrinks():
+    segment = torch.tensor([[[0, 0, 0, 0], [1, 0, 0, 0], [4, 0.002, 0, 0]]], dtype=torch.float32)
+    valid, context = torch.ones(1, 3, dtype=torch.bool), torch.zeros(1, 1)
+    out = {}
+    for standardize, bias in ((False, [0.0, 2.0, 0.001]), (True, [0.0, 0.0, 0.0])):  # both predict the mean
+        decoder = RewardDecoder(context_dim=1, obs_dim=2, act_dim=1, hidden=2, beta_state=1.0, state_var_floor=0.01,
+                                standardize_states=standardize)
+        with torch.no_grad():
+            decoder.net[4].weight.zero_()
+            decoder.net[4].bias.copy_(torch.tensor(bias))
+        out[standardize] = decoder.state_loss(context, segment, valid).item()
+    v1 = 0.01 * (1 + 1e-6) / 2
+    assert out[False] == pytest.approx((1 + 1e-6 / v1) / 2, rel=1e-3)  # errors 1 on s0, 0.001 on s1
+    assert out[True] == pytest.approx(out[False], rel=1e-4)
+    # raw: the curvature of (Δŝ_1 - Δs_1)^2 / V_1 is 1/V_1 = 200 against 1 for s0; standardized: every z-score's
+    # is 1, so the same error in z moves both outputs alike
+    shifted = RewardDecoder(1, 2, 1, hidden=2, beta_state=1.0, state_var_floor=0.01, standardize_states=True)
+    with torch.no_grad():
+        shifted.net[4].weight.zero_()
+        shifted.net[4].bias.copy_(torch.tensor([0.0, 0.1, 0.1]))
+    shifted.state_loss(context, segment, valid).backward()
+    assert shifted.net[4].bias.grad[1].item() == pytest.approx(shifted.net[4].bias.grad[2].item())
+    assert Config().state_targets == "raw"
+
+
 def test_the_variance_floor_does_not_bind_on_the_point_tasks():
     """Where every changing dim moves alike (the point's x and y), the floor leaves the term as it was."""
     env, rng = envs.make("lcsac/PointDynamics-v0"), np.random.default_rng(0)

@@ -48,7 +48,7 @@ PAPER = {
 }
 PRESETS: dict[str, dict[str, Any]] = {"lcsac": {}, "paper": PAPER}
 # Fields whose default changed after they were added: the value a run saved before they existed ran with.
-LEGACY = {"beta_state": 0.0, "state_var_floor": 0.0}
+LEGACY = {"beta_state": 0.0, "state_var_floor": 0.0}  # state_targets' default is as it ran
 
 
 @dataclass
@@ -113,6 +113,10 @@ class Config:
     state_var_floor: float = _opt(0.01, "beta_state: floor each dimension's Var(delta s) at this fraction of the "
                                   "mean over the changing ones, so one that hardly ever moves (an untouched "
                                   "object on Meta-World) cannot swamp the loss (0: no floor)", low=0)
+    state_targets: str = _opt("raw", "beta_state: the decoder outputs delta s in its own units (raw; the error is "
+                              "divided by the variance) or as z-scores of the batch (standardized: the same loss, "
+                              "but gradients that do not grow as a dimension's variance shrinks)",
+                              choices=("raw", "standardized"))
     freeze_encoder: bool = _opt(False, "never train the encoder (reproduces the authors' released code)")
     recompute_context: bool = _opt(False, "recompute c and c' of each SAC batch with the current encoder "
                                    "(window mode; the paper found it unstable, so off by default)")

@@ -18,6 +18,11 @@ reads the same on any scale:
     L = L_R + beta_state · mean over valid p and changing dims j of (D_s(c_t, s_p, a_p)_j − Δs_pj)² / V_j,
     V_j = max(Var(Δs_j), state_var_floor · mean over changing dims k of Var(Δs_k))
 
+With `standardize_states` (`state_targets=standardized`) the decoder outputs z-scores of Δs in the batch,
+ẑ_pj against z_pj = (Δs_pj − mean_j) / √V_j, and the term is mean (ẑ_pj − z_pj)²: the same loss for
+Δŝ = mean + √V·ẑ, but its gradient is O(1) per dimension where the raw form's grows as 1/V_j (on Meta-World
+reach V_j ≈ 1e-5 against a reward variance of about 12, so the state term's gradients swamp the reward's).
+
 The floor matters where a dimension hardly ever changes: on Meta-World reach an untouched object's position
 jitters by ~1e-6 (variance 1e-8 against the hand's 6e-6), and without the floor the few such dims drove the
 term to 1e5-1e6 within 15k steps, drowned the reward loss and left a near-constant context.
@@ -39,10 +44,11 @@ class RewardDecoder(nn.Module):
     state_key = "decoder"  # its name in checkpoints
 
     def __init__(self, context_dim: int, obs_dim: int, act_dim: int, hidden: int = 64,
-                 decode_horizon: int = 1, beta_state: float = 0.0, state_var_floor: float = 0.0) -> None:
+                 decode_horizon: int = 1, beta_state: float = 0.0, state_var_floor: float = 0.0,
+                 standardize_states: bool = False) -> None:
         super().__init__()
         self.obs_dim, self.act_dim, self.beta_state = obs_dim, act_dim, beta_state
-        self.state_var_floor = state_var_floor
+        self.state_var_floor, self.standardize_states = state_var_floor, standardize_states
         self.ahead = max(decode_horizon, 1)  # steps after each window it reads
         self.columns = ("loss_reward", "reward_mae") + (("loss_state",) if beta_state > 0 else ())
         outputs = 1 + (obs_dim if beta_state > 0 else 0)  # r̂, then Δŝ
@@ -98,6 +104,11 @@ class RewardDecoder(nn.Module):
         var = (((delta - mean) * both).square().sum((0, 1)) / count).detach()
         changing = (var > 1e-12).float()
         floor = self.state_var_floor * (var * changing).sum() / changing.sum().clamp(min=1)
-        error = decoded[:, :-1, 1:] - delta
-        per_dim = (error.square() * both).sum((0, 1)) / count / torch.maximum(var, floor).clamp(min=1e-12)
+        scale = torch.maximum(var, floor).clamp(min=1e-12)  # V_j
+        if self.standardize_states:  # ẑ against (Δs − mean) / √V: the same loss, O(1) gradients
+            error = decoded[:, :-1, 1:] - (delta - mean) / scale.sqrt()
+            per_dim = (error.square() * both).sum((0, 1)) / count
+        else:
+            error = decoded[:, :-1, 1:] - delta
+            per_dim = (error.square() * both).sum((0, 1)) / count / scale
         return (per_dim * changing).sum() / changing.sum().clamp(min=1)

@@ -46,7 +46,8 @@ def _infonce(cfg: Config, obs_dim: int, act_dim: int) -> nn.Module:
 
 def _reward(cfg: Config, obs_dim: int, act_dim: int) -> nn.Module:
     return RewardDecoder(cfg.context_dim, obs_dim, act_dim, decode_horizon=cfg.decode_horizon,
-                         beta_state=cfg.beta_state, state_var_floor=cfg.state_var_floor)
+                         beta_state=cfg.beta_state, state_var_floor=cfg.state_var_floor,
+                         standardize_states=cfg.state_targets == "standardized")
 
 
 OBJECTIVES: dict[str, Callable[[Config, int, int], nn.Module]] = {"infonce": _infonce, "reward": _reward}
