@@ -3,7 +3,7 @@
 # context lives on reach, but SAC then collapses on it (seed 0: success 0.45 at 20k, 0 from 30k on, the
 # policy's entropy falling to -5, return 270 at 40k). One lever at a time against that, 50k steps, seed 0,
 # the suite's protocol (20 evaluation episodes every 10k); the base is LC-SAC seed 0 of suite/reach_fixed.yaml
-# (the same configuration) and SAC and the oracle come from there too, read at 50k.
+# (the same configuration) and SAC and the oracle come from there too, read at 50k. Not run yet: autotune_alpha.
 name: reach_levers
 steps: 50000
 eval_every: 10000
@@ -13,4 +13,8 @@ envs: ["metaworld/reach-v3-10?object=fixed"]
 variants:
   encoder-ema: {encoder_ema: 0.002}        # SAC sees a slowly moving encoder's contexts, not a jump per burst
   critic-layer-norm: {critic_layer_norm: true}  # RLPD's and BRO's stable critic
-  autotune-alpha: {autotune_alpha: true}   # alpha tuned to an entropy target instead of 0.2 against rewards of 0-10
+  # the offline screen (scripts/encoder_screen.py on LC-SAC's D_c at 25k): with raw state targets the reward is
+  # not learned at all (loss 11.8, MAE 2.96); standardized, it is (0.7), but a tanh context then saturates
+  # within 500 updates unless the encoder lr is 3x smaller or there is no squash
+  std-lr1e-3: {state_targets: standardized, encoder_lr: 0.001}
+  std-no-squash: {state_targets: standardized, context_squash: none}
