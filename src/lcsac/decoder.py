@@ -106,9 +106,8 @@ class RewardDecoder(nn.Module):
         floor = self.state_var_floor * (var * changing).sum() / changing.sum().clamp(min=1)
         scale = torch.maximum(var, floor).clamp(min=1e-12)  # V_j
         if self.standardize_states:  # ẑ against (Δs − mean) / √V: the same loss, O(1) gradients
-            error = decoded[:, :-1, 1:] - (delta - mean) / scale.sqrt()
-            per_dim = (error.square() * both).sum((0, 1)) / count
+            target, divisor = (delta - mean) / scale.sqrt(), 1.0
         else:
-            error = decoded[:, :-1, 1:] - delta
-            per_dim = (error.square() * both).sum((0, 1)) / count / scale
+            target, divisor = delta, scale
+        per_dim = ((decoded[:, :-1, 1:] - target).square() * both).sum((0, 1)) / count / divisor
         return (per_dim * changing).sum() / changing.sum().clamp(min=1)

@@ -116,12 +116,20 @@ def format_table(rows: list[dict]) -> str:
     return "\n".join(lines)
 
 
-def plot(curves: dict[str, dict[str, Curve]], metric: str = "return", title: str | None = None):
-    """One panel per environment, one curve per variant: mean ± ½ std over seeds."""
+def pyplot():
+    """matplotlib.pyplot on the Agg backend (files only, no display), imported on first use: the figures of
+    `lcsac plot`, `summarize`, `--targets` and `rollout`."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+
+    return plt
+
+
+def plot(curves: dict[str, dict[str, Curve]], metric: str = "return", title: str | None = None):
+    """One panel per environment, one curve per variant: mean ± ½ std over seeds."""
+    plt = pyplot()
 
     envs = list(curves)
     cols = min(len(envs), 3)

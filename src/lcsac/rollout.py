@@ -18,6 +18,7 @@ import numpy as np
 
 from lcsac.envs.point_dynamics import PointDynamicsEnv
 from lcsac.envs.point_goal import PointGoalEnv
+from lcsac.plotting import pyplot
 from lcsac.policy import Policy
 
 
@@ -73,10 +74,7 @@ def run_episodes(policy: Policy, env: gym.Env, episodes: int, render=None) -> li
 
 def plot_point_trajectories(episodes: list[Episode], env: gym.Env, title: str):
     """Every episode's path from the origin, coloured by its hidden task; goals as stars."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = pyplot()
 
     base = env.unwrapped
     fig, ax = plt.subplots(figsize=(6.4, 5.2))

@@ -19,7 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from lcsac import run_files
-from lcsac.plotting import METRICS, read_eval, run_dirs
+from lcsac.plotting import METRICS, pyplot, read_eval, run_dirs
 
 SAC, ORACLE, RSAC = "SAC", "oracle", "rsac"
 GAP_TARGET = 0.6  # a candidate closes at least this fraction of the SAC-to-oracle gap
@@ -152,10 +152,7 @@ def figure(table: list[dict]):
     """One panel per env: each candidate's score against its target, a bar for the seeds' mean and a dot per
     seed; the score is the share of the SAC-to-oracle gap closed (0: SAC, 1: the oracle), or, where there is
     no oracle, the fraction of SAC's final mean."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = pyplot()
 
     envs = list(dict.fromkeys(r["env"] for r in table))
     fig, axes = plt.subplots(len(envs), 1, figsize=(6.4, 0.9 + 0.42 * max(len(table), 2)), squeeze=False,
