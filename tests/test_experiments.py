@@ -147,6 +147,14 @@ def test_plot_and_summarize_commands_write_their_files(tmp_path, capsys):
     assert main(["plot", str(tmp_path / "empty")]) == 2
 
 
+def test_save_writes_each_format_and_closes_the_figure(tmp_path):
+    plt = plotting.pyplot()
+    fig, _ = plt.subplots()
+    assert plotting.save(fig, tmp_path / "f.png") == tmp_path / "f.png"
+    assert (tmp_path / "f.png").stat().st_size > 0 and (tmp_path / "f.svg").exists()
+    assert fig.number not in plt.get_fignums()  # a loop of commands in one process holds no figures
+
+
 @pytest.mark.parametrize("algo", ["sb3-td3", "sb3-ppo"])
 def test_an_sb3_baseline_writes_the_cores_eval_csv(algo, tmp_path):
     out = tmp_path / algo

@@ -3,7 +3,7 @@
 # context lives on reach, but SAC then collapses on it (seed 0: success 0.45 at 20k, 0 from 30k on, the
 # policy's entropy falling to -5, return 270 at 40k). One lever at a time against that, 50k steps, seed 0,
 # the suite's protocol (20 evaluation episodes every 10k); the base is LC-SAC seed 0 of suite/reach_fixed.yaml
-# (the same configuration) and SAC and the oracle come from there too, read at 50k. Not run yet: autotune_alpha.
+# (the same configuration) and SAC and the oracle come from there too, read at 50k.
 name: reach_levers
 steps: 50000
 eval_every: 10000
@@ -18,3 +18,8 @@ variants:
   # within 500 updates unless the encoder lr is 3x smaller or there is no squash
   std-lr1e-3: {state_targets: standardized, encoder_lr: 0.001}
   std-no-squash: {state_targets: standardized, context_squash: none}
+  # on top of the best so far (std-lr1e-3: reward learned, context alive, entropy still falls to -4.5 by 40k,
+  # 0.05 at 10k against SAC's 2.4): a tuned alpha, a noisy (bottlenecked) context as PEARL's, the LayerNorm critic
+  std-lr1e-3-autotune: {state_targets: standardized, encoder_lr: 0.001, autotune_alpha: true}
+  std-lr1e-3-kl: {state_targets: standardized, encoder_lr: 0.001, context_type: probabilistic, beta_kl: 0.01}
+  std-lr1e-3-ln: {state_targets: standardized, encoder_lr: 0.001, critic_layer_norm: true}

@@ -127,6 +127,15 @@ def pyplot():
     return plt
 
 
+def save(fig, path: Path, formats: tuple[str, ...] = (".png", ".svg"), **kwargs) -> Path:
+    """Write `fig` as `path` with each suffix in `formats` (png at 150 dpi), then close it so that a loop of
+    calls in one process does not hold every figure; returns the png's path."""
+    for suffix in formats:
+        fig.savefig(path.with_suffix(suffix), **({"dpi": 150} if suffix == ".png" else {}), **kwargs)
+    pyplot().close(fig)
+    return path.with_suffix(formats[0])
+
+
 def plot(curves: dict[str, dict[str, Curve]], metric: str = "return", title: str | None = None):
     """One panel per environment, one curve per variant: mean ± ½ std over seeds."""
     plt = pyplot()

@@ -19,7 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from lcsac import run_files
-from lcsac.plotting import METRICS, pyplot, read_eval, run_dirs
+from lcsac.plotting import METRICS, pyplot, read_eval, run_dirs, save
 
 SAC, ORACLE, RSAC = "SAC", "oracle", "rsac"
 GAP_TARGET = 0.6  # a candidate closes at least this fraction of the SAC-to-oracle gap
@@ -190,8 +190,7 @@ def write(results: Path, references: list[Path], metric: str = "return") -> str:
     if not table:
         return ""
     text = format_rows(table)
-    fig = figure(table)
-    fig.savefig(results / "targets.png", dpi=150)
+    save(figure(table), results / "targets.png", formats=(".png",))
     refs = "".join(f" `{r}`" for r in references)
     (results / "targets.md").write_text(
         f"# {results.name}: the suite's targets ({metric})\n\n{text}\n\n![targets](targets.png)\n\n"
