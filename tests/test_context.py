@@ -92,3 +92,21 @@ def test_recomputed_contexts_equal_the_stored_ones_while_the_encoder_is_unchange
     np.testing.assert_allclose(c_next.numpy(), agent.rl_buffer.next_context[slots], atol=1e-5)
     stats = agent.update_rl()[0]  # and a SAC update on recomputed contexts runs
     assert torch.isfinite(stats["loss_q"])
+
+
+@pytest.mark.parametrize("bootstrap", ["next", "current"])
+def test_bootstrap_context_picks_the_context_of_the_td_targets_next_state(tiny, bootstrap):
+    model = LCSAC(tiny(update_start=10_000, steps=300, eval_every=10_000, bootstrap_context=bootstrap))
+    model.learn()
+    agent, seen = model.agent, []
+    agent._sac_update = lambda batch: seen.append(batch) or {}
+    agent.update_rl(3)
+    rl = agent.rl_buffer
+    for batch in seen:
+        # the batch's (obs, act) rows identify its slots; c is always the stored c of those slots
+        rows = [int(np.flatnonzero((rl.obs[: len(rl)] == o).all(1) & (rl.act[: len(rl)] == a).all(1))[0])
+                for o, a in zip(batch.obs.numpy(), batch.act.numpy(), strict=True)]
+        np.testing.assert_array_equal(batch.context.numpy(), rl.context[rows])
+        expected = rl.next_context[rows] if bootstrap == "next" else rl.context[rows]
+        np.testing.assert_array_equal(batch.next_context.numpy(), expected)
+        assert bootstrap == "next" or not np.array_equal(rl.next_context[rows], rl.context[rows])

@@ -23,3 +23,12 @@ variants:
   std-lr1e-3-autotune: {state_targets: standardized, encoder_lr: 0.001, autotune_alpha: true}
   std-lr1e-3-kl: {state_targets: standardized, encoder_lr: 0.001, context_type: probabilistic, beta_kl: 0.01}
   std-lr1e-3-ln: {state_targets: standardized, encoder_lr: 0.001, critic_layer_norm: true}
+  # the critic's loss grows 5-6x SAC's (80 against 12.5 at 50k) and Q runs above SAC's and the oracle's while the
+  # return is lower: overestimation. Two ways to a context that is a steadier belief: decode only the window's own
+  # rewards (not the next 30, which reward a context that predicts the behaviour policy), or carry the LSTM's state
+  # from the episode start (the goal is fixed for the episode)
+  std-lr1e-3-h0: {state_targets: standardized, encoder_lr: 0.001, decode_horizon: 0}
+  # on std-lr1e-3's D_rl at 50k the TD error is 3x smaller (61 -> 20 past step 20 of the episode) when V(s', .)
+  # takes c instead of c': the critic reads the small step-to-step change of c as noise. PEARL's one z for s, s'
+  std-lr1e-3-current: {state_targets: standardized, encoder_lr: 0.001, bootstrap_context: current}
+  std-lr1e-3-episode: {state_targets: standardized, encoder_lr: 0.001, context_mode: episode}

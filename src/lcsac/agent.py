@@ -158,6 +158,8 @@ class Agent:
             batch = Batch(*(x[i] for x in arrays))
             if self.config.recompute_context and self.encoder is not None:
                 batch.context, batch.next_context = self.recompute_contexts(slots[i])
+            if self.config.bootstrap_context == "current":
+                batch.next_context = batch.context  # V(s', c): one context for both ends of the backup
             stats.append(self._sac_update(batch))
         return stats
 
@@ -270,7 +272,9 @@ class Agent:
         if cfg.beta_critic > 0:  # L_critic with encoder contexts, so its gradient reaches ω
             c_t = context[:, -1] if cfg.anchors == "last" else context[rows, anchor]
             with torch.no_grad():
-                if cfg.context_mode == "window":
+                if cfg.bootstrap_context == "current":
+                    c_next = c_t.detach()
+                elif cfg.context_mode == "window":
                     c_next = encoder.heads(self._recurrent(seq[:, 1 : length + 1])[:, -1]).mu
                 else:
                     c_next = encoder.heads(h[rows, anchor + 1]).mu

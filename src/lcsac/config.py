@@ -42,9 +42,9 @@ PAPER = {
     "context_dim": 5, "context_type": "deterministic", "context_mode": "window", "context_squash": "none",
     "window": 20, "positive": "sar", "encoder_objective": "infonce", "anchors": "last", "horizon": 1,
     "beta_critic": 0.0, "beta_kl": 0.0, "beta_state": 0.0, "freeze_encoder": False, "recompute_context": False,
-    "refresh_contexts": False, "encoder_lr": 3e-4, "encoder_hidden": 128, "context_batch_size": 128,
-    "context_warmup_updates": 0, "context_update_every": 5000, "context_updates_per_step": 1.0,
-    "eval_every": 10_000, "eval_episodes": 10,
+    "refresh_contexts": False, "bootstrap_context": "next", "encoder_lr": 3e-4, "encoder_hidden": 128,
+    "context_batch_size": 128, "context_warmup_updates": 0, "context_update_every": 5000,
+    "context_updates_per_step": 1.0, "eval_every": 10_000, "eval_episodes": 10,
 }
 PRESETS: dict[str, dict[str, Any]] = {"lcsac": {}, "paper": PAPER}
 # Fields whose default changed after they were added: the value a run saved before they existed ran with.
@@ -122,6 +122,10 @@ class Config:
                                    "(window mode; the paper found it unstable, so off by default)")
     refresh_contexts: bool = _opt(True, "after every encoder burst recompute every c, c' stored in D_rl with "
                                   "the new encoder: SAC sees one encoder's contexts at a time")
+    bootstrap_context: str = _opt("next", "the context of V(s', .) in the TD target: next (c', the paper's) or "
+                                  "current (c, as PEARL's one z for s and s': the task does not change within "
+                                  "an episode, and the critic reads the step-to-step change of c as noise)",
+                                  choices=("next", "current"))
     refresh_budget: float = _opt(16.0, "with refresh_contexts: skip an encoder burst whose refresh would take the "
                                  "stored steps refreshed so far above this many per env step (bounds the "
                                  "refresh's cost, quadratic in a long run's length otherwise; at the default "
