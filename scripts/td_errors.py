@@ -1,0 +1,66 @@
+"""Where a run's critic misses its TD targets: the mean squared TD error over D_rl's recent transitions, by the
+step of the episode, and with V(s', .) taking the stored c' (as trained), or c in its place.
+
+    python scripts/td_errors.py RUN [RUN ...] [--recent 20000] [--samples 8192]
+
+A run with a context (LC-SAC) whose error falls a lot with c in place of c' has a critic that reads the
+small step-to-step change of its context as noise (the reach screen, issue 18; `bootstrap_context`).
+Needs a run with its buffers in the checkpoint (`save_buffers`, the default).
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from lcsac.trainer import LCSAC
+
+OFFSETS = [(0, 1), (1, 20), (20, 100), (100, 400), (400, 10**9)]
+
+
+def td_errors(agent, slots: np.ndarray, next_context: np.ndarray) -> np.ndarray:
+    """(Q_i − y)² averaged over the twin critics, per transition, with y's context `next_context` (its mean
+    over a batch is train.csv's loss_q)."""
+    b = agent.rl_buffer.batch(slots)
+    t = agent._tensor
+    with torch.no_grad():
+        target = agent.sac.td_target(t(b.rew), t(b.next_obs), t(next_context), t(b.terminated))
+        q = agent.sac.critic(t(b.obs), t(b.context), t(b.act))
+    return ((q - target) ** 2).mean(0).cpu().numpy().ravel()
+
+
+def report(run: Path, recent: int, samples: int) -> None:
+    model = LCSAC.load(run, resume=True)
+    agent = model.agent
+    n = len(agent.rl_buffer)
+    slots = np.random.default_rng(0).integers(max(0, n - recent), n, samples)
+    b = agent.rl_buffer.batch(slots)
+    stored = td_errors(agent, slots, b.next_context)
+    print(f"{run}: step {model.step}, mean squared TD error {stored.mean():.2f} (median {np.median(stored):.2f})")
+    if agent.context_buffer is None:
+        return
+    same = td_errors(agent, slots, b.context)
+    offset = agent.context_buffer.offset[slots]
+    print("  episode steps | transitions | with c' (trained) | with c in place of c'")
+    for lo, hi in OFFSETS:
+        k = (offset >= lo) & (offset < hi)
+        if k.any():
+            print(f"  {lo}-{min(hi, offset.max() + 1) - 1} | {k.sum()} | {stored[k].mean():.2f} | {same[k].mean():.2f}")
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("runs", nargs="+", type=Path)
+    parser.add_argument("--recent", type=int, default=20_000, help="sample among the newest this many steps")
+    parser.add_argument("--samples", type=int, default=8192)
+    args = parser.parse_args()
+    torch.set_num_threads(1)
+    for run in args.runs:
+        report(run, args.recent, args.samples)
+
+
+if __name__ == "__main__":
+    main()
