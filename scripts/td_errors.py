@@ -44,6 +44,7 @@ def report(run: Path, recent: int, samples: int) -> None:
         return
     same = td_errors(agent, slots, b.context)
     offset = agent.context_buffer.offset[slots]
+    print(f"  with c in place of c': {same.mean():.2f}")
     print("  episode steps | transitions | with c' (trained) | with c in place of c'")
     for lo, hi in OFFSETS:
         k = (offset >= lo) & (offset < hi)
