@@ -13,3 +13,4 @@ envs:
   - lcsac/PointDynamics-v0?every=25
 variants:
   std-lr1e-3-ln: {state_targets: standardized, encoder_lr: 0.001, critic_layer_norm: true}
+  std-ln: {state_targets: standardized, critic_layer_norm: true}   # the same at the default encoder lr

@@ -32,3 +32,5 @@ variants:
   # takes c instead of c': the critic reads the small step-to-step change of c as noise. PEARL's one z for s, s'
   std-lr1e-3-current: {state_targets: standardized, encoder_lr: 0.001, bootstrap_context: current}
   std-lr1e-3-episode: {state_targets: standardized, encoder_lr: 0.001, context_mode: episode}
+  # std-lr1e-3-ln costs PointGoal (seed 0: -14.92 against -9.10): is it the 3x slower encoder?
+  std-ln: {state_targets: standardized, critic_layer_norm: true}
