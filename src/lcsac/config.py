@@ -123,9 +123,8 @@ class Config:
     refresh_contexts: bool = _opt(True, "after every encoder burst recompute every c, c' stored in D_rl with "
                                   "the new encoder: SAC sees one encoder's contexts at a time")
     bootstrap_context: str = _opt("next", "the context of V(s', .) in the TD target: next (c', the paper's) or "
-                                  "current (c, as PEARL's one z for s and s': the task does not change within "
-                                  "an episode, and the critic reads the step-to-step change of c as noise)",
-                                  choices=("next", "current"))
+                                  "current (c, as PEARL's one z for s and s'; on reach it slowed learning, "
+                                  "docs/results/suite/reach)", choices=("next", "current"))
     refresh_budget: float = _opt(16.0, "with refresh_contexts: skip an encoder burst whose refresh would take the "
                                  "stored steps refreshed so far above this many per env step (bounds the "
                                  "refresh's cost, quadratic in a long run's length otherwise; at the default "
