@@ -21,10 +21,9 @@ from lcsac.trainer import LCSAC
 OFFSETS = [(0, 1), (1, 20), (20, 100), (100, 400), (400, 10**9)]
 
 
-def td_errors(agent, slots: np.ndarray, next_context: np.ndarray) -> np.ndarray:
-    """(Q_i − y)² averaged over the twin critics, per transition, with y's context `next_context` (its mean
-    over a batch is train.csv's loss_q)."""
-    b = agent.rl_buffer.batch(slots)
+def td_errors(agent, b, next_context: np.ndarray) -> np.ndarray:
+    """(Q_i − y)² averaged over the twin critics, per transition of the D_rl batch `b`, with y's context
+    `next_context` (its mean over a batch is train.csv's loss_q)."""
     t = agent._tensor
     with torch.no_grad():
         target = agent.sac.td_target(t(b.rew), t(b.next_obs), t(next_context), t(b.terminated))
@@ -38,11 +37,11 @@ def report(run: Path, recent: int, samples: int) -> None:
     n = len(agent.rl_buffer)
     slots = np.random.default_rng(0).integers(max(0, n - recent), n, samples)
     b = agent.rl_buffer.batch(slots)
-    stored = td_errors(agent, slots, b.next_context)
+    stored = td_errors(agent, b, b.next_context)
     print(f"{run}: step {model.step}, mean squared TD error {stored.mean():.2f} (median {np.median(stored):.2f})")
     if agent.context_buffer is None:
         return
-    same = td_errors(agent, slots, b.context)
+    same = td_errors(agent, b, b.context)
     offset = agent.context_buffer.offset[slots]
     print(f"  with c in place of c': {same.mean():.2f}")
     print("  episode steps | transitions | with c' (trained) | with c in place of c'")
