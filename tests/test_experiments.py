@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 import yaml
 
-from lcsac import LCSAC, checkpoint, experiments, plotting
+from lcsac import LCSAC, checkpoint, experiments, figures, plotting
 from lcsac.cli import main
 from lcsac.config import ConfigError
 
@@ -148,11 +148,14 @@ def test_plot_and_summarize_commands_write_their_files(tmp_path, capsys):
 
 
 def test_save_writes_each_format_and_closes_the_figure(tmp_path):
-    plt = plotting.pyplot()
+    plt = figures.pyplot()
     fig, _ = plt.subplots()
-    assert plotting.save(fig, tmp_path / "f.png") == tmp_path / "f.png"
+    assert figures.save(fig, tmp_path / "f.png") == tmp_path / "f.png"
     assert (tmp_path / "f.png").stat().st_size > 0 and (tmp_path / "f.svg").exists()
     assert fig.number not in plt.get_fignums()  # a loop of commands in one process holds no figures
+    fig, _ = plt.subplots(figsize=(2, 1))
+    figures.save(fig, tmp_path / "g.png", formats=(".png",), dpi=50)  # a caller's dpi wins over the default
+    assert plt.imread(tmp_path / "g.png").shape[:2] == (50, 100)
 
 
 @pytest.mark.parametrize("algo", ["sb3-td3", "sb3-ppo"])

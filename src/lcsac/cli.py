@@ -240,9 +240,9 @@ def _probe(args: argparse.Namespace) -> int:
     contexts, tasks, _ = samples.arrays()
     out = args.out or args.run_dir / "contexts.png"
     title = f"{env_id}, {args.run_dir.name}, step {model.step}: probe_r2 = {result['probe_r2']}"
-    from lcsac import plotting
+    from lcsac import figures
 
-    plotting.save(plot_contexts(contexts, tasks, title), out)
+    figures.save(plot_contexts(contexts, tasks, title), out)
     spread = context_spread(contexts, squashed=agent.acting_encoder.squash)
     _report_probe(args.run_dir, {"step": model.step, "episodes": args.episodes, **result, **floor, **spread,
                                  "figure": str(out.with_suffix(".png"))})
@@ -328,11 +328,11 @@ def _figure(args: argparse.Namespace):
 
 
 def _plot(args: argparse.Namespace) -> int:
-    from lcsac import plotting
+    from lcsac import figures
 
     fig, _, table = _figure(args)
     out = args.out or args.results / f"{args.metric}.png"
-    plotting.save(fig, out)
+    figures.save(fig, out)
     print(table)
     print(f"\nfigure: {out.with_suffix('.png')} and .svg")
     return 0
@@ -341,10 +341,10 @@ def _plot(args: argparse.Namespace) -> int:
 def _summarize(args: argparse.Namespace) -> int:
     import csv
 
-    from lcsac import plotting
+    from lcsac import figures
 
     fig, rows, table = _figure(args)
-    plotting.save(fig, args.results / "summary.png")
+    figures.save(fig, args.results / "summary.png")
     (args.results / "summary.md").write_text(f"# {args.results.name}: {args.metric}\n\n{table}\n\n"
                                              "![curves](summary.png)\n\nMean over seeds with a band of ±½ std; "
                                              "AUC is the area under the mean curve divided by its step range.\n")

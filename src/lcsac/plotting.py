@@ -15,6 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from lcsac import run_files
+from lcsac.figures import pyplot
 
 METRICS = {"return": "return_mean", "success": "success_mean"}
 
@@ -114,26 +115,6 @@ def format_table(rows: list[dict]) -> str:
                      f"| {r['final_mean']:.3f} ± {r['final_std']:.3f} "
                      f"| {r['auc']:.3f} | {reached} | {drop} | {probe} | {wall} |")
     return "\n".join(lines)
-
-
-def pyplot():
-    """matplotlib.pyplot on the Agg backend (files only, no display), imported on first use: the figures of
-    `lcsac plot`, `summarize`, `--targets` and `rollout`."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    return plt
-
-
-def save(fig, path: Path, formats: tuple[str, ...] = (".png", ".svg"), **kwargs) -> Path:
-    """Write `fig` as `path` with each suffix in `formats` (png at 150 dpi), then close it so that a loop of
-    calls in one process does not hold every figure; returns the png's path."""
-    for suffix in formats:
-        fig.savefig(path.with_suffix(suffix), **({"dpi": 150} if suffix == ".png" else {}), **kwargs)
-    pyplot().close(fig)
-    return path.with_suffix(formats[0])
 
 
 def plot(curves: dict[str, dict[str, Curve]], metric: str = "return", title: str | None = None):

@@ -14,6 +14,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from lcsac.figures import pyplot
+
 RIDGE = 1e-2  # on standardised features, relative to the number of samples
 # Each dimension's R² is floored here: with few episodes a probe that extrapolates to a task the fitting half
 # never saw can score -50, and one such evaluation would swamp a mean over seeds; -1 already means "useless".
@@ -91,11 +93,7 @@ def context_spread(contexts: np.ndarray, squashed: bool = True) -> dict[str, flo
 
 def plot_contexts(contexts: np.ndarray, tasks: np.ndarray, title: str = ""):
     """The contexts in two dimensions (PCA), coloured by hidden task: do contexts separate tasks?"""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
+    plt = pyplot()
     x = contexts - contexts.mean(0)
     if x.shape[1] >= 2:
         _, _, vt = np.linalg.svd(x, full_matrices=False)

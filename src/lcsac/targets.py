@@ -19,7 +19,8 @@ from pathlib import Path
 import numpy as np
 
 from lcsac import run_files
-from lcsac.plotting import METRICS, pyplot, read_eval, run_dirs, save
+from lcsac.figures import pyplot, save
+from lcsac.plotting import METRICS, read_eval, run_dirs
 
 SAC, ORACLE, RSAC = "SAC", "oracle", "rsac"
 GAP_TARGET = 0.6  # a candidate closes at least this fraction of the SAC-to-oracle gap

@@ -30,7 +30,7 @@ def load_for_eval(args: argparse.Namespace) -> LCSAC:
 
 
 def rollout_command(args: argparse.Namespace) -> int:
-    from lcsac import plotting, rollout
+    from lcsac import figures, rollout
 
     if args.episodes < 1:
         raise ConfigError(f"--episodes={args.episodes}: must be >= 1")
@@ -41,7 +41,7 @@ def rollout_command(args: argparse.Namespace) -> int:
         episodes = rollout.run_episodes(policy, env, args.episodes)
         out = (args.out or args.run_dir / "rollout.png").with_suffix(".png")
         fig = rollout.plot_point_trajectories(episodes, env, f"{env_id}, {args.run_dir.name}, step {model.step}")
-        plotting.save(fig, out, formats=(".png",), bbox_inches="tight")
+        figures.save(fig, out, formats=(".png",), bbox_inches="tight")
         print(json.dumps({"episodes": len(episodes), "return_mean": float(np.mean([e.total for e in episodes])),
                           "figure": str(out)}))
         return 0
