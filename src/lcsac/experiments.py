@@ -371,6 +371,8 @@ def run_ray(runs: list[Run], out: Path, workers: int, cores_per_run: int = 1, ad
 
     started = not ray.is_initialized()
     if started:
+        if address is None:  # Ray runs its workers at nice 15: a local grid would yield to any other process
+            os.environ.setdefault("RAY_worker_niceness", "0")
         ray.init(address=address, num_cpus=None if address else workers * cores_per_run,
                  include_dashboard=False, log_to_driver=False)
     try:
