@@ -29,6 +29,31 @@ def test_values_are_coerced_as_users_expect():
     assert Config.parse_assignment("hidden_sizes=[64, 32]") == ("hidden_sizes", [64, 32])
 
 
+def test_critic_layer_norm_auto_is_on_only_where_a_context_is_learned():
+    assert [Config.from_dict({"algo": a, "critic_layer_norm": "auto"}).layer_norm_critic
+            for a in ("lcsac", "sac", "rsac")] == [True, False, False]
+    # a YAML boolean, from --set or from a config.yaml saved when the field was a bool, means the same
+    assert Config.from_dict({"algo": "sac", "critic_layer_norm": True}).critic_layer_norm == "true"
+    assert Config.from_dict({"critic_layer_norm": False}, saved=True).layer_norm_critic is False
+    assert Config.parse_assignment("critic_layer_norm=true") == ("critic_layer_norm", True)
+    with pytest.raises(ConfigError, match="critic_layer_norm"):
+        Config.from_dict({"critic_layer_norm": "yes"})
+
+
+def test_a_run_resumes_where_auto_resolves_as_it_ran_and_is_stopped_where_not():
+    from lcsac.trainer import config_changes
+
+    def changes(algo, saved):
+        full = {**Config.from_dict({"algo": algo}).to_dict(), "critic_layer_norm": saved}  # as config.yaml holds it
+        return config_changes(Config.from_dict(full, saved=True),
+                              Config.from_dict({"algo": algo, "critic_layer_norm": "auto"}))
+    assert changes("sac", "false") == {}  # auto is off for SAC: the same run
+    assert changes("lcsac", "false") == {"critic_layer_norm": ("false", "auto")}
+    assert changes("lcsac", "true") == {}
+    # a config saved before the field existed ran without it (LEGACY)
+    assert Config.from_dict({"algo": "lcsac"}, saved=True).layer_norm_critic is False
+
+
 @pytest.mark.parametrize("values, key", [
     ({"batch_size": True}, "batch_size"), ({"tau": 0}, "tau"), ({"gamma": 0}, "gamma"),
     ({"context_batch_size": 1}, "context_batch_size"), ({"buffer_size": 10}, "buffer_size"),

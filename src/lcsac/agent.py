@@ -42,7 +42,7 @@ class Agent:
         self.sac = SAC(self.obs_dim, self.act_dim, self.context_dim, action_space.low, action_space.high,
                        hidden_sizes=cfg.hidden_sizes, lr=cfg.lr, gamma=cfg.gamma, tau=cfg.tau,
                        alpha=cfg.alpha, autotune_alpha=cfg.autotune_alpha,
-                       critic_layer_norm=cfg.critic_layer_norm).to(self.device)
+                       critic_layer_norm=cfg.layer_norm_critic).to(self.device)
         transition_dim = self.obs_dim + self.act_dim + 1
         self.rsac: RecurrentSAC | None = None
         self.rl_buffer: RLBuffer | None = None
@@ -51,7 +51,7 @@ class Agent:
                                      squash=cfg.context_squash == "tanh",
                                      separate_critics=cfg.critic_encoder == "separate", lr=cfg.lr).to(self.device)
         else:
-            fused = cfg.sac_update == "fused" and not cfg.critic_layer_norm  # its gradients are Linear-ReLU only
+            fused = cfg.sac_update == "fused" and not cfg.layer_norm_critic  # its gradients are Linear-ReLU only
             self._sac_update = FusedUpdate(self.sac, compile=cfg.compile) if fused else self.sac.update
             self.rl_buffer = RLBuffer(cfg.buffer_size, self.obs_dim, self.act_dim, self.context_dim)
 

@@ -48,7 +48,10 @@ PAPER = {
 }
 PRESETS: dict[str, dict[str, Any]] = {"lcsac": {}, "paper": PAPER}
 # Fields whose default changed after they were added: the value a run saved before they existed ran with.
-LEGACY = {"beta_state": 0.0, "state_var_floor": 0.0}  # state_targets' default is as it ran
+LEGACY = {"beta_state": 0.0, "state_var_floor": 0.0, "state_targets": "raw", "critic_layer_norm": "false"}
+ENCODER_LEGACY = ("beta_state", "state_var_floor", "state_targets")  # the LEGACY fields only LC-SAC's encoder reads
+# Fields compared by what they resolve to (a property), not by their value: critic_layer_norm=auto is false for sac.
+RESOLVED = {"critic_layer_norm": "layer_norm_critic"}
 
 
 @dataclass
@@ -142,8 +145,10 @@ class Config:
                               low=0, high=1)
     encoder_input_norm: bool = _opt(False, "standardise the encoder's inputs (s, a, r) by their mean and std "
                                     "over D_c, set before every encoder burst (LC-SAC)")
-    critic_layer_norm: bool = _opt(False, "LayerNorm after every hidden layer of the critics (as RLPD and BRO); "
-                                   "runs the autograd SAC update")
+    critic_layer_norm: str = _opt("false", "LayerNorm after every hidden layer of the critics (as RLPD and BRO): "
+                                  "true, false, or auto (on where a context is learned by its own objective, "
+                                  "algo=lcsac, whose critic is steep in c; off for sac and rsac); runs the "
+                                  "autograd SAC update", choices=("auto", "true", "false"))
 
     # --- recurrent SAC (algo=rsac; the encoders use context_dim, encoder_hidden, context_squash) ---
     segment_length: int = _opt(64, "rsac: L, env steps per training segment (masked past the episode end)", low=1)
@@ -207,6 +212,11 @@ class Config:
     def uses_context(self) -> bool:
         """An encoder trained by its own objective (LC-SAC), with D_c and the contexts in D_rl."""
         return self.algo == "lcsac"
+
+    @property
+    def layer_norm_critic(self) -> bool:
+        """Whether the critics have LayerNorm (`critic_layer_norm`, with auto resolved by the algorithm)."""
+        return self.critic_layer_norm == "true" or (self.critic_layer_norm == "auto" and self.uses_context)
 
     @property
     def recurrent(self) -> bool:
@@ -321,6 +331,8 @@ def _coerce(f: dataclasses.Field, raw: Any) -> Any:
         except ValueError:
             return raw
         return int(number) if f.type == "int" and number.is_integer() else number
+    if f.type == "str" and isinstance(raw, bool) and str(raw).lower() in (f.metadata["choices"] or ()):
+        return str(raw).lower()  # a YAML true/false (or a config saved when the field was a bool)
     if f.type == "list" and isinstance(raw, int) and not isinstance(raw, bool):
         return [raw]
     if f.type == "list" and isinstance(raw, tuple):

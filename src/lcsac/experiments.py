@@ -41,7 +41,7 @@ from pathlib import Path
 import yaml
 
 from lcsac import lock, run_files
-from lcsac.config import LEGACY, Config, ConfigError
+from lcsac.config import ENCODER_LEGACY, Config, ConfigError
 
 KEYS = {"name", "steps", "eval_every", "seeds", "base", "envs", "variants", "description"}
 
@@ -213,8 +213,8 @@ def _config_mismatch(meta: dict | None, config: Config) -> str | None:
 
     if meta is None:
         return None
-    # the LEGACY fields (a default that changed) belong to LC-SAC's encoder objective: SAC and rsac never read them
-    ignored = set(RESUMABLE_CHANGES) | (set() if config.uses_context else set(LEGACY))
+    # these LEGACY fields (a default that changed) belong to LC-SAC's encoder objective: SAC and rsac never read them
+    ignored = set(RESUMABLE_CHANGES) | (set() if config.uses_context else set(ENCODER_LEGACY))
     changes = config_changes(Config.from_dict(meta["config"], saved=True), config, ignored)
     if not changes:
         return None

@@ -26,7 +26,7 @@ from tqdm import tqdm
 
 from lcsac import checkpoint, envs, lock, run_files
 from lcsac.agent import Agent
-from lcsac.config import SB3_ALGOS, Config, ConfigError
+from lcsac.config import RESOLVED, SB3_ALGOS, Config, ConfigError
 from lcsac.evaluation import ContextSamples, evaluate, make_eval_env
 from lcsac.logger import RunLogger
 from lcsac.policy import Policy
@@ -37,8 +37,13 @@ RESUMABLE_CHANGES = ("steps", "device", "threads")  # config fields a resume may
 
 def config_changes(saved: Config, now: Config, ignore=RESUMABLE_CHANGES) -> dict[str, tuple[Any, Any]]:
     """field -> (saved value, value now) for every field outside `ignore` where a run's saved config and the
-    config it is resumed (or re-run) with differ."""
-    return {k: (v, getattr(now, k)) for k, v in saved.to_dict().items() if k not in ignore and getattr(now, k) != v}
+    config it is resumed (or re-run) with differ (a RESOLVED field: where what it resolves to differs)."""
+    def same(k: str, v: Any) -> bool:
+        return getattr(saved, RESOLVED[k]) == getattr(now, RESOLVED[k]) if k in RESOLVED else getattr(now, k) == v
+
+    return {k: (v, getattr(now, k)) for k, v in saved.to_dict().items() if k not in ignore and not same(k, v)}
+
+
 DEAD_SATURATED, DEAD_STD = 0.95, 1e-3  # a context this saturated, or with this little spread, is dead
 
 
