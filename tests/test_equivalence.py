@@ -83,18 +83,24 @@ def test_sac_update_matches_a_straightforward_reference(path):
                 torch.testing.assert_close(layer.bias[i, 0], net[2 * k].bias, atol=1e-5, rtol=0)
 
 
-@pytest.mark.parametrize(("context_dim", "hidden", "autotune", "compiled"), [
-    (0, [16], True, False), (4, [24, 16, 8], True, False), (2, [32, 32], False, False),
-    pytest.param(2, [32, 32], True, True, marks=pytest.mark.skipif(shutil.which("g++") is None and
-                                                                    shutil.which("cc") is None,
-                                                                    reason="torch.compile needs a C++ compiler")),
+@pytest.mark.parametrize(("context_dim", "hidden", "autotune", "compiled", "layer_norm"), [
+    (0, [16], True, False, False), (4, [24, 16, 8], True, False, False), (2, [32, 32], False, False, False),
+    (2, [32, 32], True, False, True), (4, [24, 16, 8], False, False, True),
+    pytest.param(2, [32, 32], True, True, False, marks=pytest.mark.skipif(
+        shutil.which("g++") is None and shutil.which("cc") is None, reason="torch.compile needs a C++ compiler")),
 ])
-def test_fused_sac_update_equals_the_autograd_one(context_dim, hidden, autotune, compiled):
-    """Same parameters, optimiser moments, alpha and statistics over several steps, for any depth and width."""
+def test_fused_sac_update_equals_the_autograd_one(context_dim, hidden, autotune, compiled, layer_norm):
+    """Same parameters, optimiser moments, alpha and statistics over several steps, for any depth and width,
+    with or without the LayerNorm critic."""
     torch.manual_seed(0)
     low, high = np.array([-1.0, 0.0, -3.0]), np.array([1.0, 2.0, 1.0])  # asymmetric bounds: scale and bias matter
     fused = SAC(6, 3, context_dim, low, high, hidden_sizes=hidden, lr=3e-3, gamma=0.9, tau=0.1, alpha=0.3,
-                autotune_alpha=autotune)
+                autotune_alpha=autotune, critic_layer_norm=layer_norm)
+    if layer_norm:  # gains and biases away from 1 and 0, each member its own, so that their gradients show
+        with torch.no_grad():
+            for norm in [*fused.critic.norms, *fused.critic_target.norms]:
+                norm.weight.uniform_(0.5, 1.5)
+                norm.bias.uniform_(-0.3, 0.3)
     plain = copy.deepcopy(fused)
     for name in ("q_optimizer", "pi_optimizer", "alpha_optimizer"):  # deepcopy's optimisers point at the old params
         if getattr(fused, name) is not None:
@@ -124,6 +130,7 @@ def test_fused_sac_update_equals_the_autograd_one(context_dim, hidden, autotune,
         assert fused.log_alpha.item() != pytest.approx(np.log(0.3))  # alpha moved, and equally in both
     assert all(p.grad is None for p in fused.parameters())  # the fused path leaves .grad alone
     assert update.compiled == compiled  # and compiling really happened (no silent fallback)
+    assert update.unsupported is None  # the hand-written gradients ran, not the fallback
 
 
 def test_encoder_update_matches_a_straightforward_reference():

@@ -68,6 +68,20 @@ def test_relu_backward_and_lerp_fallbacks_equal_the_kernels():
         torch.testing.assert_close(b, e)
 
 
+def test_layer_norm_and_its_backward_equal_autograds_with_and_without_the_kernels():
+    z = (torch.randn(2, 7, 5) * 3 + 1).requires_grad_()
+    g = torch.randn(2, 7, 5)
+    expected = torch.nn.functional.layer_norm(z, (5,))
+    (expected_grad,) = torch.autograd.grad(expected, z, g)
+    for public in (False, True):
+        with kernels.use_public(public), torch.no_grad():
+            x_hat, mean, inv_std = kernels.layer_norm(z, 1e-5)
+            grad = kernels.layer_norm_backward(g, z, x_hat, mean, inv_std)
+        torch.testing.assert_close(x_hat, expected, atol=1e-5, rtol=0)
+        torch.testing.assert_close(mean, z.mean(-1, keepdim=True).detach(), atol=1e-6, rtol=0)
+        torch.testing.assert_close(grad, expected_grad, atol=1e-5, rtol=0)
+
+
 def guarded_update(sac: SAC, match: str) -> FusedUpdate:
     with pytest.warns(RuntimeWarning, match=match) as caught:
         update = FusedUpdate(sac)

@@ -51,7 +51,7 @@ class Agent:
                                      squash=cfg.context_squash == "tanh",
                                      separate_critics=cfg.critic_encoder == "separate", lr=cfg.lr).to(self.device)
         else:
-            fused = cfg.sac_update == "fused" and not cfg.layer_norm_critic  # its gradients are Linear-ReLU only
+            fused = cfg.sac_update == "fused"
             self._sac_update = FusedUpdate(self.sac, compile=cfg.compile) if fused else self.sac.update
             self.rl_buffer = RLBuffer(cfg.buffer_size, self.obs_dim, self.act_dim, self.context_dim)
 

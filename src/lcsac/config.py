@@ -147,8 +147,8 @@ class Config:
                                     "over D_c, set before every encoder burst (LC-SAC)")
     critic_layer_norm: str = _opt("false", "LayerNorm after every hidden layer of the critics (as RLPD and BRO): "
                                   "true, false, or auto (on where a context is learned by its own objective, "
-                                  "algo=lcsac, whose critic is steep in c; off for sac and rsac); runs the "
-                                  "autograd SAC update", choices=("auto", "true", "false"))
+                                  "algo=lcsac, whose critic is steep in c; off for sac and rsac)",
+                                  choices=("auto", "true", "false"))
 
     # --- recurrent SAC (algo=rsac; the encoders use context_dim, encoder_hidden, context_squash) ---
     segment_length: int = _opt(64, "rsac: L, env steps per training segment (masked past the episode end)", low=1)

@@ -15,9 +15,10 @@ cores, about 5 s to compile, and a C++ compiler needed; without one it warns and
 reference to 1e-5, compiled or not. Config `sac_update=autograd` selects the readable version instead.
 
 Guarded: it knows one network layout (Linear-ReLU actor trunk with mean and log-σ heads, ensemble
-critics on concat(s, c, a)). At construction it checks the SAC module is that layout, numerically as well
-(a probe batch through both forwards); if not, it warns once and every call runs `SAC.update`. The
-private PyTorch kernels it uses sit behind `lcsac.kernels`, which falls back to public API.
+critics on concat(s, c, a), with or without LayerNorm before each hidden ReLU). At construction it checks
+the SAC module is that layout, numerically as well (a probe batch through both forwards); if not, it warns
+once and every call runs `SAC.update`. The private PyTorch kernels it uses sit behind `lcsac.kernels`,
+which falls back to public API.
 """
 
 from __future__ import annotations
@@ -28,8 +29,10 @@ import warnings
 import torch
 from torch import Tensor
 
-from lcsac.kernels import adam_step, is_plain_adam, relu_backward
-from lcsac.sac import LOG_STD_MAX, LOG_STD_MIN, SAC, Actor, Batch, EnsembleLinear, TwinCritic
+from lcsac.kernels import adam_step, is_plain_adam, layer_norm, layer_norm_backward, relu_backward
+from lcsac.sac import LOG_STD_MAX, LOG_STD_MIN, SAC, Actor, Batch, EnsembleLayerNorm, EnsembleLinear, TwinCritic
+
+LN_EPS = 1e-5  # torch.nn.functional.layer_norm's, which EnsembleLayerNorm uses
 
 
 class FusedUpdate:
@@ -47,8 +50,8 @@ class FusedUpdate:
             actor = sac.actor
             self.trunk = [m for m in actor.trunk if isinstance(m, torch.nn.Linear)]
             self.heads = [actor.mean, actor.log_std]
-            self.critic = list(sac.critic.layers)
-            self.target = list(sac.critic_target.layers)
+            self.critic, self.critic_norms = list(sac.critic.layers), _norms(sac.critic)
+            self.target, self.target_norms = list(sac.critic_target.layers), _norms(sac.critic_target)
             self.unsupported = self._forward_mismatch()
         if self.unsupported is not None:
             warnings.warn(f"sac_update=fused: {self.unsupported}; running the autograd SAC update instead "
@@ -74,8 +77,9 @@ class FusedUpdate:
         mean, log_std = actor(obs, context)
         _, my_mean, _, my_log_std = self._actor_forward(x[:, :in_actor])
         pairs = [(mean, my_mean), (log_std, my_log_std)]
-        for module, layers in ((self.sac.critic, self.critic), (self.sac.critic_target, self.target)):
-            pairs.append((module(obs, context, act), self._critic_forward(layers, x)[0]))
+        for module, layers, norms in ((self.sac.critic, self.critic, self.critic_norms),
+                                      (self.sac.critic_target, self.target, self.target_norms)):
+            pairs.append((module(obs, context, act), self._critic_forward(layers, norms, x)[0]))
         if all(a.shape == b.shape and torch.allclose(a, b, atol=1e-5) for a, b in pairs):
             return None
         return "a probe batch gives other outputs through the networks' own forwards (input order, activation?)"
@@ -134,12 +138,12 @@ class FusedUpdate:
         act_pi = y * actor.act_scale + actor.act_bias
 
         x_next = torch.cat([next_obs, next_context, act_pi[:n_batch]], 1)
-        q_next = self._critic_forward(self.target, x_next)[0].min(0).values
+        q_next = self._critic_forward(self.target, self.target_norms, x_next)[0].min(0).values
         target = rew + self.sac.gamma * (1.0 - terminated) * (q_next - alpha * log_pi[:n_batch])
-        q, h_q = self._critic_forward(self.critic, torch.cat([obs, context, act], 1))
+        q, h_q, normed_q = self._critic_forward(self.critic, self.critic_norms, torch.cat([obs, context, act], 1))
         error = q - target  # [2, B]; J_Q = Σ_i ½ mean_b error², so dJ_Q/dq = error / B
         loss_q = 0.5 * (error * error).mean(1).sum()
-        grads = self._critic_backward(h_q, (error / n_batch).unsqueeze(-1))
+        grads = self._critic_backward(h_q, normed_q, (error / n_batch).unsqueeze(-1))
         s = slice(n_batch, None)  # the policy step's rows of the [s'; s] batch
         saved = ([h[s] for h in h_pi], x_pi[s], act_pi[s], y[s], one_minus_y2[s], jacobian[s], std[s],
                  squashed[s], log_pi[s])
@@ -151,10 +155,11 @@ class FusedUpdate:
         gradients by the chain rule through a = scale·tanh(mean + σ·ε) + bias."""
         n_batch, scale = obs.shape[0], self.sac.actor.act_scale
         w = alpha / n_batch  # dJ_π / d log π per sample
-        q_pi_all, h_act = self._critic_forward(self.critic, torch.cat([obs, context, act], 1))
+        q_pi_all, h_act, normed_act = self._critic_forward(self.critic, self.critic_norms,
+                                                           torch.cat([obs, context, act], 1))
         q_pi, which = q_pi_all.min(0)
         grad_q = torch.zeros_like(q_pi_all).scatter_(0, which[None], -1.0 / n_batch).unsqueeze(-1)
-        grad_act = self._critic_action_grad(h_act, grad_q, act.shape[1])  # dJ/da, [B, |a|]
+        grad_act = self._critic_action_grad(h_act, normed_act, grad_q, act.shape[1])  # dJ/da, [B, |a|]
         grad_y = grad_act * scale + w * 2 * scale * y / jacobian  # a = y·scale + bias; −log(scale(1−y²))
         grad_pre = grad_y * one_minus_y2  # y = tanh(mean + std·eps)
         grad_log_std = grad_pre * std * eps[n_batch:] - w  # and the −log σ term of log π
@@ -188,29 +193,47 @@ class FusedUpdate:
         return trunk_grads + head_grads
 
     @staticmethod
-    def _critic_forward(layers, x: Tensor) -> tuple[Tensor, list[Tensor]]:
-        """Q_i(x) for every ensemble member, [n, B], and the layer inputs [x, h1, h2, ...]."""
-        hs = [x.expand(layers[0].weight.shape[0], -1, -1)]
-        for layer in layers[:-1]:
-            hs.append(torch.baddbmm(layer.bias, hs[-1], layer.weight).relu_())
+    def _critic_forward(layers, norms, x: Tensor) -> tuple[Tensor, list[Tensor], list[tuple[Tensor, ...]]]:
+        """Q_i(x) for every ensemble member, [n, B], the layer inputs [x, h1, h2, ...] and, with LayerNorm
+        (`norms`), each hidden layer's z, x̂ = (z − mean z)/σ, mean z and 1/σ: h = relu(γ x̂ + β), not relu(z)."""
+        hs, normed = [x.expand(layers[0].weight.shape[0], -1, -1)], []
+        for k, layer in enumerate(layers[:-1]):
+            z = torch.baddbmm(layer.bias, hs[-1], layer.weight)
+            if norms is not None:
+                x_hat, mean, inv_std = layer_norm(z, LN_EPS)
+                normed.append((z, x_hat, mean, inv_std))
+                z = torch.addcmul(norms[k].bias, x_hat, norms[k].weight)
+            hs.append(z.relu_())
         last = layers[-1]
-        return torch.baddbmm(last.bias, hs[-1], last.weight).squeeze(-1), hs
+        return torch.baddbmm(last.bias, hs[-1], last.weight).squeeze(-1), hs, normed
 
-    def _critic_backward(self, hs: list[Tensor], g: Tensor) -> list[Tensor]:
-        """Gradients of the critics' parameters (weight, bias per layer) from dJ/dq ([n, B, 1]); none for
-        their input."""
+    def _critic_backward(self, hs: list[Tensor], normed: list[tuple[Tensor, ...]], g: Tensor) -> list[Tensor]:
+        """Gradients of the critics' parameters (weight, bias per layer, then the LayerNorms' gain and bias)
+        from dJ/dq ([n, B, 1]); none for their input."""
         grads: list[Tensor] = []
+        norm_grads: list[Tensor] = []
         for k in reversed(range(len(self.critic))):
             grads[:0] = [hs[k].mT @ g, g.sum(1, keepdim=True)]
             if k > 0:
-                g = relu_backward(g @ self.critic[k].weight.mT, hs[k])
-        return grads
+                g = relu_backward(g @ self.critic[k].weight.mT, hs[k])  # dJ/d(γ x̂ + β) of hidden layer k
+                if normed:
+                    z, x_hat, mean, inv_std = normed[k - 1]
+                    norm_grads[:0] = [(g * x_hat).sum(1, keepdim=True), g.sum(1, keepdim=True)]
+                    g = layer_norm_backward(g * self.critic_norms[k - 1].weight, z, x_hat, mean, inv_std)
+        return grads + norm_grads
 
-    def _critic_action_grad(self, hs: list[Tensor], g: Tensor, act_dim: int) -> Tensor:
+    def _critic_action_grad(self, hs: list[Tensor], normed: list[tuple[Tensor, ...]], g: Tensor,
+                            act_dim: int) -> Tensor:
         """d(Σ_i g_i·Q_i)/da for the last `act_dim` input columns, summed over the ensemble: [B, |a|]."""
         for k in reversed(range(1, len(self.critic))):
             g = relu_backward(torch.bmm(g, self.critic[k].weight.mT), hs[k])
+            if normed:
+                g = layer_norm_backward(g * self.critic_norms[k - 1].weight, *normed[k - 1])
         return torch.bmm(g, self.critic[0].weight[:, -act_dim:].mT).sum(0)
+
+
+def _norms(critic: TwinCritic) -> list[EnsembleLayerNorm] | None:
+    return None if critic.norms is None else list(critic.norms)
 
 
 def _layout_problem(sac: SAC) -> str | None:
@@ -226,6 +249,10 @@ def _layout_problem(sac: SAC) -> str | None:
         return "the actor's heads are not Linear layers"
     if any(type(layer) is not EnsembleLinear for c in critics for layer in c.layers):
         return "the critics' layers are not EnsembleLinear"
+    if any(c.norms is not None and any(type(m) is not EnsembleLayerNorm for m in c.norms) for c in critics):
+        return "the critics' norms are not EnsembleLayerNorm"
+    if (sac.critic.norms is None) != (sac.critic_target.norms is None):
+        return "the critic and its target differ in LayerNorm"
     for name in ("q_optimizer", "pi_optimizer", "alpha_optimizer"):
         opt = getattr(sac, name)
         if opt is not None and not is_plain_adam(opt):

@@ -1,10 +1,12 @@
 """The private PyTorch kernels of the fast paths, detected once, each with a public fallback.
 
 `fused.py` and the encoder update use three things PyTorch does not promise to keep: the fused Adam
-kernel (`torch._fused_adam_`), the foreach ops (`torch._foreach_add_`, `torch._foreach_lerp_`) and the
-ReLU backward op (`aten.threshold_backward`). Everything else calls the functions below, which use the
-kernel when this PyTorch has it and otherwise public API with the same numbers (`torch.optim.Adam.step`,
-`Tensor.lerp_`, a mask product). `use_public()` forces the fallbacks (tests, or to rule the kernels out).
+kernel (`torch._fused_adam_`), the foreach ops (`torch._foreach_add_`, `torch._foreach_lerp_`), the
+ReLU backward op (`aten.threshold_backward`) and LayerNorm's own forward and backward ops
+(`native_layer_norm`, `aten.native_layer_norm_backward`). Everything else calls the functions below, which
+use the kernel when this PyTorch has it and otherwise public API with the same numbers
+(`torch.optim.Adam.step`, `Tensor.lerp_`, a mask product, LayerNorm's formulas). `use_public()` forces the
+fallbacks (tests, or to rule the kernels out).
 """
 
 from __future__ import annotations
@@ -28,6 +30,7 @@ def _fused_adam_on_cpu() -> bool:
 FUSED_ADAM = hasattr(torch, "_fused_adam_") and hasattr(torch, "_foreach_add_")
 FOREACH_LERP = hasattr(torch, "_foreach_lerp_")
 RELU_BACKWARD = hasattr(torch.ops.aten, "threshold_backward")
+LAYER_NORM = hasattr(torch, "native_layer_norm") and hasattr(torch.ops.aten, "native_layer_norm_backward")
 FUSED_ADAM_CPU = _fused_adam_on_cpu()
 
 _force_public = False
@@ -48,7 +51,7 @@ def available() -> dict[str, bool]:
     """Which private kernels are in use (False: detected missing, or forced off by `use_public`)."""
     on = not _force_public
     return {"fused_adam": on and FUSED_ADAM, "foreach_lerp": on and FOREACH_LERP,
-            "relu_backward": on and RELU_BACKWARD}
+            "relu_backward": on and RELU_BACKWARD, "layer_norm": on and LAYER_NORM}
 
 
 def is_plain_adam(optimizer: torch.optim.Optimizer) -> bool:
@@ -67,6 +70,23 @@ def relu_backward(grad: Tensor, out: Tensor) -> Tensor:
     if RELU_BACKWARD and not _force_public:
         return torch.ops.aten.threshold_backward(grad, out, 0.0)
     return grad * (out > 0)
+
+
+def layer_norm(z: Tensor, eps: float) -> tuple[Tensor, Tensor, Tensor]:
+    """x̂ = (z − mean z)/σ over the last dimension (σ² the biased variance + eps), with mean z and 1/σ."""
+    if LAYER_NORM and not _force_public:
+        return torch.native_layer_norm(z, z.shape[-1:], None, None, eps)
+    var, mean = torch.var_mean(z, -1, correction=0, keepdim=True)
+    inv_std = (var + eps).rsqrt()
+    return (z - mean) * inv_std, mean, inv_std
+
+
+def layer_norm_backward(grad: Tensor, z: Tensor, x_hat: Tensor, mean: Tensor, inv_std: Tensor) -> Tensor:
+    """dJ/dz from dJ/dx̂ through `layer_norm`: (1/σ)(g − mean g − x̂ · mean(g x̂))."""
+    if LAYER_NORM and not _force_public:
+        return torch.ops.aten.native_layer_norm_backward(grad, z, z.shape[-1:], mean, inv_std, None, None,
+                                                         [True, False, False])[0]
+    return inv_std * (grad - grad.mean(-1, keepdim=True) - x_hat * (grad * x_hat).mean(-1, keepdim=True))
 
 
 def lerp_(targets: list[Tensor], sources: list[Tensor], weight: float) -> None:
