@@ -22,7 +22,7 @@ variants:
   # 0.05 at 10k against SAC's 2.4): a tuned alpha, a noisy (bottlenecked) context as PEARL's, the LayerNorm critic
   std-lr1e-3-autotune: {state_targets: standardized, encoder_lr: 0.001, autotune_alpha: true}
   std-lr1e-3-kl: {state_targets: standardized, encoder_lr: 0.001, context_type: probabilistic, beta_kl: 0.01}
-  std-lr1e-3-ln: {state_targets: standardized, encoder_lr: 0.001, critic_layer_norm: true}
+  std-lr1e-3-ln: {state_targets: standardized, encoder_lr: 0.001, critic_layer_norm: true, seeds: 2}
   # the critic's loss grows 5-6x SAC's (80 against 12.5 at 50k) and Q runs above SAC's and the oracle's while the
   # return is lower: overestimation. Two ways to a context that is a steadier belief: decode only the window's own
   # rewards (not the next 30, which reward a context that predicts the behaviour policy), or carry the LSTM's state
@@ -32,4 +32,9 @@ variants:
   # takes c instead of c': the critic reads the small step-to-step change of c as noise. PEARL's one z for s, s'
   std-lr1e-3-current: {state_targets: standardized, encoder_lr: 0.001, bootstrap_context: current}
   std-lr1e-3-episode: {state_targets: standardized, encoder_lr: 0.001, context_mode: episode}
+  # std-lr1e-3-ln costs PointGoal (seed 0: -14.92 against -9.10): is it the 3x slower encoder? (seeds 0 and 1)
+  std-ln: {state_targets: standardized, critic_layer_norm: true, seeds: 2}
+  # SAC's second seed, and is it the LayerNorm critic alone? SAC with it (seeds 0 and 1)
+  SAC: {algo: sac, seeds: [1]}
+  SAC-ln: {algo: sac, critic_layer_norm: true, seeds: 2}
 scale: 1.0
