@@ -21,6 +21,8 @@ RUNS = {
     "sac": {"algo": "sac"},
     "lcsac": {"algo": "lcsac"},
     "lcsac-no-state": {"algo": "lcsac", "beta_state": 0.0},  # the defaults before the state decoder
+    # the defaults before the standardized state targets and the LayerNorm critic
+    "lcsac-raw-no-ln": {"algo": "lcsac", "state_targets": "raw", "critic_layer_norm": "false"},
     "lcsac-paper": {"algo": "lcsac", "preset": "paper"},
     "rsac": {"algo": "rsac"},
     "rsac-separate": {"algo": "rsac", "critic_encoder": "separate"},
