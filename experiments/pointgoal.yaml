@@ -10,7 +10,10 @@ base: {eval_episodes: 20, checkpoint_every: 10000}
 envs: [lcsac/PointGoal-v0]
 variants:
   LC-SAC: {algo: lcsac}
-  LC-SAC-before: {algo: lcsac, beta_state: 0.0}   # the defaults before the state decoder (screen 7)
+  # the defaults before standardized state targets and the LayerNorm critic (reach's screen 8)
+  LC-SAC-raw-no-ln: {algo: lcsac, state_targets: raw, critic_layer_norm: "false"}
+  # the defaults before the state decoder (screen 7)
+  LC-SAC-before: {algo: lcsac, beta_state: 0.0, state_targets: raw, critic_layer_norm: "false"}
   SAC-history-3: {algo: sac, history_length: 3}
   SAC: {algo: sac}
   rsac: {algo: rsac}

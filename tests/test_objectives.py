@@ -108,7 +108,7 @@ def test_standardized_state_targets_give_the_raw_loss_with_gradients_that_do_not
         shifted.net[4].bias.copy_(torch.tensor([0.0, 0.1, 0.1]))
     shifted.state_loss(context, segment, valid).backward()
     assert shifted.net[4].bias.grad[1].item() == pytest.approx(shifted.net[4].bias.grad[2].item())
-    assert Config().state_targets == "raw"
+    assert Config().state_targets == "standardized"
 
 
 def test_the_variance_floor_does_not_bind_on_the_point_tasks():

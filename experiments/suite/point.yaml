@@ -18,6 +18,8 @@ variants:
   oracle: {algo: sac, env_options: reveal=true}
   SAC: {algo: sac}
   LC-SAC: {algo: lcsac}
-  LC-SAC-before: {algo: lcsac, beta_state: 0.0, seeds: 2}
+  # the defaults before standardized state targets and the LayerNorm critic (reach's screen 8)
+  LC-SAC-raw-no-ln: {algo: lcsac, state_targets: raw, critic_layer_norm: "false"}
+  LC-SAC-before: {algo: lcsac, beta_state: 0.0, state_targets: raw, critic_layer_norm: "false", seeds: 2}
   SAC-history-3: {algo: sac, history_length: 3, seeds: 3}
   rsac: {algo: rsac, seeds: 3}

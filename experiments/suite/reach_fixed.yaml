@@ -11,5 +11,7 @@ variants:
   oracle: {algo: sac, env_options: reveal=true}
   SAC: {algo: sac}
   LC-SAC: {algo: lcsac}
+  # the defaults before standardized state targets and the LayerNorm critic (seed 0, stopped at 60k)
+  LC-SAC-raw-no-ln: {algo: lcsac, state_targets: raw, critic_layer_norm: "false", seeds: 1}
   rsac: {algo: rsac}
   SAC-history-3: {algo: sac, history_length: 3}

@@ -42,7 +42,8 @@ PAPER = {
     "context_dim": 5, "context_type": "deterministic", "context_mode": "window", "context_squash": "none",
     "window": 20, "positive": "sar", "encoder_objective": "infonce", "anchors": "last", "horizon": 1,
     "beta_critic": 0.0, "beta_kl": 0.0, "beta_state": 0.0, "freeze_encoder": False, "recompute_context": False,
-    "refresh_contexts": False, "bootstrap_context": "next", "encoder_lr": 3e-4, "encoder_hidden": 128,
+    "refresh_contexts": False, "bootstrap_context": "next", "critic_layer_norm": "false", "encoder_lr": 3e-4,
+    "encoder_hidden": 128,
     "context_batch_size": 128, "context_warmup_updates": 0, "context_update_every": 5000,
     "context_updates_per_step": 1.0, "eval_every": 10_000, "eval_episodes": 10,
 }
@@ -116,9 +117,9 @@ class Config:
     state_var_floor: float = _opt(0.01, "beta_state: floor each dimension's Var(delta s) at this fraction of the "
                                   "mean over the changing ones, so one that hardly ever moves (an untouched "
                                   "object on Meta-World) cannot swamp the loss (0: no floor)", low=0)
-    state_targets: str = _opt("raw", "beta_state: the decoder outputs delta s in its own units (raw; the error is "
-                              "divided by the variance) or as z-scores of the batch (standardized: the same loss, "
-                              "but gradients that do not grow as a dimension's variance shrinks)",
+    state_targets: str = _opt("standardized", "beta_state: the decoder outputs delta s in its own units (raw; the "
+                              "error is divided by the variance) or as z-scores of the batch (standardized: the same "
+                              "loss, but gradients that do not grow as a dimension's variance shrinks)",
                               choices=("raw", "standardized"))
     freeze_encoder: bool = _opt(False, "never train the encoder (reproduces the authors' released code)")
     recompute_context: bool = _opt(False, "recompute c and c' of each SAC batch with the current encoder "
@@ -145,7 +146,7 @@ class Config:
                               low=0, high=1)
     encoder_input_norm: bool = _opt(False, "standardise the encoder's inputs (s, a, r) by their mean and std "
                                     "over D_c, set before every encoder burst (LC-SAC)")
-    critic_layer_norm: str = _opt("false", "LayerNorm after every hidden layer of the critics (as RLPD and BRO): "
+    critic_layer_norm: str = _opt("auto", "LayerNorm after every hidden layer of the critics (as RLPD and BRO): "
                                   "true, false, or auto (on where a context is learned by its own objective, "
                                   "algo=lcsac, whose critic is steep in c; off for sac and rsac)",
                                   choices=("auto", "true", "false"))

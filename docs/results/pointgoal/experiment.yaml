@@ -1,29 +1,23 @@
+# The built-in hidden-goal task: LC-SAC (the defaults) against the oracle (the goal revealed), SAC, the
+# simplest baseline that could win (SAC on the last 3 raw transitions), the paper's preset and its frozen
+# random encoder (what the released code ran), the defaults before the state decoder, and recurrent SAC
+# (rsac: actor and critics with encoders of their own, trained by the SAC losses alone). The paper's preset is the slow one: 3 seeds, and it runs last.
 name: pointgoal
 steps: 50000
 eval_every: 2000
 seeds: 5
-base:
-  eval_episodes: 20
-  checkpoint_every: 10000
-envs:
-- lcsac/PointGoal-v0
+base: {eval_episodes: 20, checkpoint_every: 10000}
+envs: [lcsac/PointGoal-v0]
 variants:
-  LC-SAC:
-    algo: lcsac
-  SAC-history-3:
-    algo: sac
-    history_length: 3
-  SAC:
-    algo: sac
-  oracle:
-    algo: sac
-    env_options: reveal=true
-  LC-SAC-paper-frozen-encoder:
-    algo: lcsac
-    preset: paper
-    freeze_encoder: true
-  LC-SAC-paper:
-    algo: lcsac
-    preset: paper
-    seeds: 3
+  LC-SAC: {algo: lcsac}
+  # the defaults before standardized state targets and the LayerNorm critic (reach's screen 8)
+  LC-SAC-raw-no-ln: {algo: lcsac, state_targets: raw, critic_layer_norm: "false"}
+  # the defaults before the state decoder (screen 7)
+  LC-SAC-before: {algo: lcsac, beta_state: 0.0, state_targets: raw, critic_layer_norm: "false"}
+  SAC-history-3: {algo: sac, history_length: 3}
+  SAC: {algo: sac}
+  rsac: {algo: rsac}
+  oracle: {algo: sac, env_options: reveal=true}
+  LC-SAC-paper-frozen-encoder: {algo: lcsac, preset: paper, freeze_encoder: true}
+  LC-SAC-paper: {algo: lcsac, preset: paper, seeds: 3}   # 28 min a run on one core
 scale: 1.0
