@@ -1,3 +1,6 @@
+# The hidden-task suite (issue 18): Meta-World reach with the object start fixed, so that nothing in the
+# observation names the goal. Afterwards evaluate every final run on held-out goals:
+#   lcsac eval RUN --episodes 40 --env "metaworld/reach-v3-10?object=fixed&test_tasks=held_out"
 name: suite_reach_fixed
 steps: 150000
 eval_every: 10000
@@ -8,6 +11,8 @@ variants:
   oracle: {algo: sac, env_options: reveal=true}
   SAC: {algo: sac}
   LC-SAC: {algo: lcsac}
+  # the defaults before standardized state targets and the LayerNorm critic (seed 0, stopped at 60k)
+  LC-SAC-raw-no-ln: {algo: lcsac, state_targets: raw, critic_layer_norm: "false", seeds: 1}
   rsac: {algo: rsac}
   SAC-history-3: {algo: sac, history_length: 3}
 scale: 1.0
