@@ -1,30 +1,26 @@
+# The hidden-task suite (issue 18), its point rows: hidden dynamics redrawn per episode (PointDynamics),
+# and dynamics that change within an episode (every=25, half an episode). The hidden-goal row, PointGoal, is
+# the pointgoal study (experiments/pointgoal.yaml: the same protocol, 5 seeds of every variant).
+# Variants: the oracle (task revealed), SAC, LC-SAC, SAC on the last 3 raw transitions, recurrent SAC, and
+# LC-SAC as it was before the state decoder became a default (beta_state=0), on 2 seeds.
+# rsac (3x LC-SAC's time a step) and SAC + history run 3 seeds, as the issue allows when time is short.
+# The other rows stand in files of their own (steps and seeds differ): reach_fixed, cheetah_vel,
+# cheetah_dynamics, mujoco_plain.
 name: suite_point
 steps: 50000
 eval_every: 2000
 seeds: 5
-base:
-  eval_episodes: 20
-  checkpoint_every: 10000
+base: {eval_episodes: 20, checkpoint_every: 10000}
 envs:
-- lcsac/PointDynamics-v0
-- lcsac/PointDynamics-v0?every=25
+  - lcsac/PointDynamics-v0
+  - lcsac/PointDynamics-v0?every=25
 variants:
-  oracle:
-    algo: sac
-    env_options: reveal=true
-  SAC:
-    algo: sac
-  LC-SAC:
-    algo: lcsac
-  LC-SAC-before:
-    algo: lcsac
-    beta_state: 0.0
-    seeds: 2
-  SAC-history-3:
-    algo: sac
-    history_length: 3
-    seeds: 3
-  rsac:
-    algo: rsac
-    seeds: 3
+  oracle: {algo: sac, env_options: reveal=true}
+  SAC: {algo: sac}
+  LC-SAC: {algo: lcsac}
+  # the defaults before standardized state targets and the LayerNorm critic (reach's screen 8)
+  LC-SAC-raw-no-ln: {algo: lcsac, state_targets: raw, critic_layer_norm: "false"}
+  LC-SAC-before: {algo: lcsac, beta_state: 0.0, state_targets: raw, critic_layer_norm: "false", seeds: 2}
+  SAC-history-3: {algo: sac, history_length: 3, seeds: 3}
+  rsac: {algo: rsac, seeds: 3}
 scale: 1.0

@@ -31,9 +31,12 @@ decode_horizon: 30
 beta_critic: 0.0
 beta_kl: 0.0
 beta_state: 1.0
+state_var_floor: 0.01
+state_targets: standardized
 freeze_encoder: false
 recompute_context: false
 refresh_contexts: true
+bootstrap_context: next
 refresh_budget: 16.0
 encoder_lr: 0.003
 encoder_hidden: 64
@@ -41,7 +44,7 @@ encoder_precision: float32
 context_batch_size: 128
 encoder_ema: 0.0
 encoder_input_norm: false
-critic_layer_norm: false
+critic_layer_norm: true
 segment_length: 64
 burn_in: 64
 segment_batch_size: 8
