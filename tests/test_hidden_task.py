@@ -183,7 +183,8 @@ def test_warmup_burst_runs_once_at_update_start_before_any_sac_update(tiny):
 
 
 def test_a_short_run_with_the_defaults_carries_the_goal_far_better_than_a_frozen_encoder():
-    """Measured at 10,000 steps (seed 0, 1 thread): probe_r2 0.83 against 0.34, return -23.6 against -38.6.
+    """Measured at 10,000 steps (seed 0, 1 thread, the defaults before the LayerNorm critic): probe_r2 0.83
+    against 0.34, return -23.6 against -38.6; today's defaults pass the same margins.
     (At 5000 steps the two probes can still be level: a random LSTM's features say something about the goal.)"""
     from lcsac.trainer import LCSAC
     from tests.conftest import THREADS
