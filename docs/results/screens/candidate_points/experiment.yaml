@@ -13,4 +13,7 @@ envs:
   - lcsac/PointDynamics-v0?every=25
 variants:
   std-lr1e-3-ln: {state_targets: standardized, encoder_lr: 0.001, critic_layer_norm: true}
+  # the same at the default encoder lr: today's defaults (PointGoal 5 seeds; the PointDynamics rows seeds 0-2
+  # so far), published as the suite's LC-SAC too
+  std-ln: {state_targets: standardized, critic_layer_norm: true, seeds: 5}
 scale: 1.0
