@@ -86,8 +86,9 @@ def test_sac_update_matches_a_straightforward_reference(path):
 @pytest.mark.parametrize(("context_dim", "hidden", "autotune", "compiled", "layer_norm"), [
     (0, [16], True, False, False), (4, [24, 16, 8], True, False, False), (2, [32, 32], False, False, False),
     (2, [32, 32], True, False, True), (4, [24, 16, 8], False, False, True),
-    pytest.param(2, [32, 32], True, True, False, marks=pytest.mark.skipif(
-        shutil.which("g++") is None and shutil.which("cc") is None, reason="torch.compile needs a C++ compiler")),
+    *[pytest.param(2, [32, 32], True, True, layer_norm, marks=pytest.mark.skipif(
+        shutil.which("g++") is None and shutil.which("cc") is None, reason="torch.compile needs a C++ compiler"))
+      for layer_norm in (False, True)],
 ])
 def test_fused_sac_update_equals_the_autograd_one(context_dim, hidden, autotune, compiled, layer_norm):
     """Same parameters, optimiser moments, alpha and statistics over several steps, for any depth and width,
