@@ -32,8 +32,6 @@ from torch import Tensor
 from lcsac.kernels import adam_step, is_plain_adam, layer_norm, layer_norm_backward, relu_backward
 from lcsac.sac import LOG_STD_MAX, LOG_STD_MIN, SAC, Actor, Batch, EnsembleLayerNorm, EnsembleLinear, TwinCritic
 
-LN_EPS = 1e-5  # torch.nn.functional.layer_norm's, which EnsembleLayerNorm uses
-
 
 class FusedUpdate:
     """Callable like `SAC.update`; shares (does not copy) the SAC module's parameters and optimisers.
@@ -200,7 +198,7 @@ class FusedUpdate:
         for k, layer in enumerate(layers[:-1]):
             z = torch.baddbmm(layer.bias, hs[-1], layer.weight)
             if norms is not None:
-                x_hat, mean, inv_std = layer_norm(z, LN_EPS)
+                x_hat, mean, inv_std = layer_norm(z, norms[k].eps)
                 normed.append((z, x_hat, mean, inv_std))
                 z = torch.addcmul(norms[k].bias, x_hat, norms[k].weight)
             hs.append(z.relu_())
@@ -215,21 +213,28 @@ class FusedUpdate:
         for k in reversed(range(len(self.critic))):
             grads[:0] = [hs[k].mT @ g, g.sum(1, keepdim=True)]
             if k > 0:
-                g = relu_backward(g @ self.critic[k].weight.mT, hs[k])  # dJ/d(γ x̂ + β) of hidden layer k
+                g, g_norm = self._hidden_backward(g, k, hs, normed)
                 if normed:
-                    z, x_hat, mean, inv_std = normed[k - 1]
-                    norm_grads[:0] = [(g * x_hat).sum(1, keepdim=True), g.sum(1, keepdim=True)]
-                    g = layer_norm_backward(g * self.critic_norms[k - 1].weight, z, x_hat, mean, inv_std)
+                    x_hat = normed[k - 1][1]
+                    norm_grads[:0] = [(g_norm * x_hat).sum(1, keepdim=True), g_norm.sum(1, keepdim=True)]
         return grads + norm_grads
 
     def _critic_action_grad(self, hs: list[Tensor], normed: list[tuple[Tensor, ...]], g: Tensor,
                             act_dim: int) -> Tensor:
         """d(Σ_i g_i·Q_i)/da for the last `act_dim` input columns, summed over the ensemble: [B, |a|]."""
         for k in reversed(range(1, len(self.critic))):
-            g = relu_backward(torch.bmm(g, self.critic[k].weight.mT), hs[k])
-            if normed:
-                g = layer_norm_backward(g * self.critic_norms[k - 1].weight, *normed[k - 1])
+            g = self._hidden_backward(g, k, hs, normed)[0]
         return torch.bmm(g, self.critic[0].weight[:, -act_dim:].mT).sum(0)
+
+    def _hidden_backward(self, g: Tensor, k: int, hs: list[Tensor],
+                         normed: list[tuple[Tensor, ...]]) -> tuple[Tensor, Tensor]:
+        """dJ/dz of the hidden layer whose output is hs[k], from dJ/d(output of critic layer k): back through
+        layer k's weights, the ReLU and, with LayerNorm, the norm; with it dJ/d(γ x̂ + β), which gives the
+        norm's gain and bias gradients."""
+        g_norm = relu_backward(g @ self.critic[k].weight.mT, hs[k])
+        if not normed:
+            return g_norm, g_norm
+        return layer_norm_backward(g_norm * self.critic_norms[k - 1].weight, *normed[k - 1]), g_norm
 
 
 def _norms(critic: TwinCritic) -> list[EnsembleLayerNorm] | None:

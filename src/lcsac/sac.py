@@ -54,13 +54,15 @@ class EnsembleLinear(nn.Module):
 class EnsembleLayerNorm(nn.Module):
     """LayerNorm over the features of each of `n` members, each with its own gain and bias."""
 
+    eps = 1e-5  # added to the variance (torch's default; the fused update reads it from here)
+
     def __init__(self, n: int, dim: int) -> None:
         super().__init__()
         self.weight = nn.Parameter(torch.ones(n, 1, dim))
         self.bias = nn.Parameter(torch.zeros(n, 1, dim))
 
     def forward(self, x: Tensor) -> Tensor:
-        return torch.nn.functional.layer_norm(x, x.shape[-1:]) * self.weight + self.bias
+        return torch.nn.functional.layer_norm(x, x.shape[-1:], eps=self.eps) * self.weight + self.bias
 
 
 class TwinCritic(nn.Module):
