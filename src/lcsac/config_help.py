@@ -48,7 +48,8 @@ DEPARTURES: dict[str, str] = {
     "context_squash": "unbounded contexts make SAC diverge on PointGoal (|c| ~ 16 after one burst)",
     "critic_layer_norm": "auto: on for LC-SAC, whose critic is steep in c (reach-fixed, 50k, 2 seeds: success "
                          "0.65 +- 0.10 with it and standardized state targets, SAC 0.50 +- 0.05; without it "
-                         "the TD error is 3x SAC's and LC-SAC collapses); SAC with it: 0.325 +- 0.025",
+                         "the mean squared TD error is 78.6 at 50k, SAC's 5.9 at 150k, and LC-SAC collapses); "
+                         "SAC with it: 0.325 +- 0.025",
 }
 
 
