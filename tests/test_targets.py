@@ -68,6 +68,21 @@ def test_an_early_fall_is_no_collapse():
     assert not targets.collapsed(np.array(steps), np.array(late), 41.0)  # 10 <= 41 / 4
 
 
+def test_the_collapse_rule_is_applied_to_the_references(tmp_path: Path):
+    root = tmp_path / "refs"
+    run(root, "E", "SAC", 0, [-45.0] * 10 + [-40.0])
+    run(root, "E", "oracle", 0, [-45.0] * 5 + [-5.0, -15.0, -5.0, -5.0, -5.0, -5.0])  # a late fall of 10
+    run(root, "E", "oracle", 1, [-45.0] * 10 + [-5.0])
+    run(root, "E", "LC-SAC", 0, [-45.0] * 10 + [-10.0])
+    falls = {r["variant"]: r for r in targets.reference_falls([root])}
+    # the gap is -5 - (-40) = 35, so the limit is 35 / 4; only the oracle's seed 0 falls by more
+    assert falls["oracle"] == {"env": "E", "variant": "oracle", "seeds": 2, "limit": 8.75, "flagged": 1,
+                               "worst_fall": 10.0}
+    assert falls["SAC"]["flagged"] == 0 and falls["SAC"]["worst_fall"] == 0.0
+    targets.write(root, [])
+    assert "| E | oracle | 2 | 1 | 10 | 8.75 |" in (root / "targets.md").read_text()
+
+
 def test_without_an_oracle_a_candidate_is_read_against_sac(tmp_path: Path):
     run(tmp_path, "Plain", "SAC", 0, [0.0, 1000.0])
     run(tmp_path, "Plain", "LC-SAC", 0, [0.0, 850.0])

@@ -54,13 +54,38 @@ def finals(runs: list[Path], column: str) -> tuple[np.ndarray, list[Path]]:
     return np.array([value for _, value in kept]), [run for run, _ in kept]
 
 
+def worst_fall(steps: np.ndarray, values: np.ndarray) -> float:
+    """The largest fall from one evaluation to the next after the first fifth of the steps (0: none)."""
+    if len(steps) < 2:
+        return 0.0
+    late = steps[1:] > steps[0] + (steps[-1] - steps[0]) / 5
+    falls = (values[:-1] - values[1:])[late]
+    return float(max(falls.max(), 0.0)) if len(falls) else 0.0
+
+
 def collapsed(steps: np.ndarray, values: np.ndarray, gap: float) -> bool:
     """After the first fifth of the steps, an evaluation more than COLLAPSE_FRACTION x gap below the one
     before (the issue's definition, per seed)."""
-    if len(steps) < 2 or gap <= 0:
-        return False
-    late = steps[1:] > steps[0] + (steps[-1] - steps[0]) / 5
-    return bool(np.any((values[:-1] - values[1:])[late] > COLLAPSE_FRACTION * gap))
+    return gap > 0 and worst_fall(steps, values) > COLLAPSE_FRACTION * gap
+
+
+def reference_falls(dirs: list[Path], metric: str = "return") -> list[dict]:
+    """The collapse rule applied to the references (SAC, the oracle) of each env with both: how many of
+    their seeds it would flag and their worst fall, against the rule's limit. Where the oracle itself is
+    flagged, the rule is measuring the evaluation's noise as much as a candidate's collapses."""
+    column = METRICS[metric]
+    out = []
+    for env, variants in gather(dirs).items():
+        if SAC not in variants or ORACLE not in variants:
+            continue
+        gap = float(finals(variants[ORACLE], column)[0].mean() - finals(variants[SAC], column)[0].mean())
+        if gap <= 0:
+            continue
+        for role in (ORACLE, SAC):
+            falls = [worst_fall(*read_eval(r / run_files.EVAL, column)) for r in variants[role]]
+            out.append({"env": env, "variant": role, "seeds": len(falls), "limit": COLLAPSE_FRACTION * gap,
+                        "flagged": sum(f > COLLAPSE_FRACTION * gap for f in falls), "worst_fall": max(falls)})
+    return out
 
 
 def final_saturation(run: Path) -> float | None:
@@ -191,6 +216,10 @@ def write(results: Path, references: list[Path], metric: str = "return") -> str:
     if not table:
         return ""
     text = format_rows(table)
+    references_table = "\n".join(
+        ["| env | reference | seeds | flagged by the collapse rule | worst fall | limit |", "|---" * 6 + "|"]
+        + [f"| {r['env']} | {r['variant']} | {r['seeds']} | {r['flagged']} | {r['worst_fall']:.3g} | {r['limit']:.3g} |"
+           for r in reference_falls([results, *references], metric)])
     save(figure(table), results / "targets.png", formats=(".png",))
     refs = "".join(f" `{r}`" for r in references)
     (results / "targets.md").write_text(
@@ -205,5 +234,7 @@ def write(results: Path, references: list[Path], metric: str = "return") -> str:
         f"fifth of the steps, a seed's evaluation more than "
         f"{COLLAPSE_FRACTION:.0%} of the gap below the one before. In the figure, a bar per candidate "
         f"(green: every target met, orange: one missed), a dot per seed, the target dashed."
-        + (f" Roles from{refs}." if refs else "") + "\n")
+        + (f" Roles from{refs}." if refs else "") + "\n\n"
+        "The collapse rule applied to the references themselves (where the oracle is flagged too, a "
+        "flag says as much about the evaluation's noise as about a collapse):\n\n" + references_table + "\n")
     return text
