@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Copy a results directory's complete runs, their small files only (each run's config.yaml, eval.csv,
-# train.csv, probe.json; no checkpoints), and experiment.yaml under docs/results/..., then summarize there.
+# train.csv, probe.json, heldout.json from `lcsac eval RUN --out RUN/heldout.json`; no checkpoints), and
+# experiment.yaml under docs/results/..., then summarize there.
 # Runs still partial or failed are left out (and said so), so every published curve reached its last step.
 #   bash scripts/publish_results.sh results/suite_point docs/results/suite/runs [lcsac summarize options]
 set -euo pipefail
@@ -14,7 +15,7 @@ for run in "$src"/*/*/seed*/; do
     continue
   fi
   mkdir -p "$dest/$rel"
-  for f in config.yaml eval.csv train.csv probe.json; do
+  for f in config.yaml eval.csv train.csv probe.json heldout.json; do
     if [ -f "$run/$f" ]; then cp "$run/$f" "$dest/$rel/$f"; fi
   done
 done

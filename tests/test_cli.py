@@ -135,5 +135,10 @@ def test_eval_on_another_env_id_with_the_same_spaces(tmp_path, capsys):
         rows.append(json.loads(capsys.readouterr().out))
     assert rows[1] == rows[0]  # the run's own id: the very same evaluation stream
     assert rows[2]["return_mean"] != rows[0]["return_mean"]  # one goal instead of ten
+    assert main(["eval", str(run), "--episodes", "3", "--env", "lcsac/PointGoal-v0?n_goals=1",
+                 "--out", str(run / "heldout.json")]) == 0
+    saved = json.loads((run / "heldout.json").read_text())
+    assert saved == {"step": 150, "env": "lcsac/PointGoal-v0?n_goals=1", "episodes": 3,
+                     **json.loads(capsys.readouterr().out)} and saved["return_mean"] == rows[2]["return_mean"]
     assert main(["eval", str(run), "--env", "lcsac/PointGoal-v0?reveal=true"]) == 2  # 4 observations, not 2
     assert "the run's are (2,)" in capsys.readouterr().err

@@ -117,6 +117,9 @@ def build_parser() -> argparse.ArgumentParser:
     ev.add_argument("--episodes", type=int, default=None, help="episodes (default: the run's eval_episodes)")
     ev.add_argument("--device", default=None, help="torch device (default: the run's)")
     ev.add_argument("--env", default=None, help=ENV_HELP)
+    ev.add_argument("--out", type=Path, default=None,
+                    help="also write the result, with the step, env and episodes it came from, to this JSON "
+                         "file (e.g. RUN/heldout.json, which scripts/publish_results.sh copies with the run)")
     return parser
 
 
@@ -207,7 +210,12 @@ def _eval(args: argparse.Namespace) -> int:
     if args.episodes is not None and args.episodes < 1:
         raise ConfigError(f"--episodes={args.episodes}: must be >= 1")
     model = load_for_eval(args)
-    print(json.dumps(model.evaluate(args.episodes)))
+    result = model.evaluate(args.episodes)
+    print(json.dumps(result))
+    if args.out is not None:
+        where = {"step": model.step, "env": args.env or model.config.env,
+                 "episodes": args.episodes or model.config.eval_episodes}
+        args.out.write_text(json.dumps({**where, **result}, indent=1) + "\n")
     return 0
 
 
