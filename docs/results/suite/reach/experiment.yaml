@@ -1,6 +1,6 @@
 # The hidden-task suite (issue 18): Meta-World reach with the object start fixed, so that nothing in the
 # observation names the goal. Afterwards evaluate every final run on held-out goals:
-#   lcsac eval RUN --episodes 40 --env "metaworld/reach-v3-10?object=fixed&test_tasks=held_out"
+#   lcsac eval RUN --episodes 40 --env "metaworld/reach-v3-10?object=fixed&test_tasks=held_out" --out RUN/heldout.json
 name: suite_reach_fixed
 steps: 150000
 eval_every: 10000
