@@ -1,0 +1,97 @@
+"""Where LC-SAC's time per env step goes, against SAC's: CPU ms per env step of each part of Algorithm 1.
+
+    python benchmarks/cost_breakdown.py [--env lcsac/PointDynamics-v0] [--steps 5000] [--start 2000]
+                                        [--set KEY=VALUE ...]
+
+Each configuration (SAC, LC-SAC with its defaults, LC-SAC without the LayerNorm critic) trains in a fresh
+child process from `--start` random steps to `--start + --steps`, as in `context_cost.py`, one thread, with
+the agent's parts wrapped in timers: the SAC updates (`update_rl`), the encoder updates, the refresh of
+D_rl's contexts, the context in hand (`ContextHistory.push`, `refresh`), and the rest (acting, the env,
+the buffers). Times are CPU time of the process (`time.process_time`), so that other work on the machine
+changes them less than wall time; read them as shares and ratios, each within one invocation.
+"""
+
+from __future__ import annotations
+
+import argparse
+import collections
+import concurrent.futures
+import functools
+import multiprocessing
+import time
+
+RUNS = {
+    "sac": {"algo": "sac"},
+    "lcsac": {"algo": "lcsac"},
+    "lcsac-no-ln": {"algo": "lcsac", "critic_layer_norm": "false"},
+}
+PARTS = ("sac updates", "encoder updates", "refresh D_rl", "context in hand", "rest")
+
+
+def timed(totals: dict, part: str, fn):
+    @functools.wraps(fn)
+    def wrapper(*args, **kwargs):
+        began = time.process_time()
+        try:
+            return fn(*args, **kwargs)
+        finally:
+            totals[part] += time.process_time() - began
+    return wrapper
+
+
+def breakdown(env: str, fields: dict, start: int, steps: int) -> dict[str, float]:
+    """CPU seconds of each part over `steps` env steps after `start` random ones (learning on)."""
+    from lcsac import LCSAC, Config
+
+    cfg = Config.from_dict({**fields, "env": env, "steps": start, "seed": 0, "threads": 1,
+                            "update_start": start, "eval_every": 10**9, "eval_episodes": 1})
+    model = LCSAC(cfg)
+    model.learn(progress=False)  # the random steps, the warm-up burst and the first SAC burst: untimed
+    totals: dict[str, float] = collections.defaultdict(float)
+    agent, history = model.agent, model.history
+    agent.update_rl = timed(totals, "sac updates", agent.update_rl)
+    agent.update_encoder = timed(totals, "encoder updates", agent.update_encoder)
+    agent.refresh_contexts = timed(totals, "refresh D_rl", agent.refresh_contexts)
+    if history is not None:
+        history.push = timed(totals, "context in hand", history.push)
+        history.refresh = timed(totals, "context in hand", history.refresh)
+    model.config = cfg.replace(steps=start + steps)
+    began = time.process_time()
+    model.learn(progress=False)
+    totals["rest"] = time.process_time() - began - sum(totals.values())
+    return dict(totals)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--env", default="lcsac/PointDynamics-v0")
+    parser.add_argument("--steps", type=int, default=5000, help="timed env steps after learning starts")
+    parser.add_argument("--start", type=int, default=2000, help="random steps before learning starts")
+    parser.add_argument("--only", nargs="*", default=None, choices=list(RUNS))
+    parser.add_argument("--set", nargs="*", default=[], metavar="KEY=VALUE", help="config fields for every run")
+    args = parser.parse_args()
+    from lcsac import Config
+
+    common = dict(Config.parse_assignment(text) for text in args.set)
+    names = args.only or list(RUNS)
+    found = {}
+    ctx = multiprocessing.get_context("spawn")
+    for name in names:  # one at a time, each in a fresh process
+        with concurrent.futures.ProcessPoolExecutor(1, mp_context=ctx) as pool:
+            found[name] = pool.submit(breakdown, args.env, {**common, **RUNS[name]}, args.start,
+                                      args.steps).result()
+    base = sum(found["sac"].values()) / args.steps if "sac" in found else None
+    print(f"{args.env}{''.join(' ' + t for t in args.set)}: CPU ms per env step over {args.steps} steps after "
+          f"{args.start} random ones, one thread" + ("; in brackets, × SAC's whole step" if base else ""))
+    print(f"{'part':16}" + "".join(f"{name:>20}" for name in names))
+    for part in (*PARTS, "total"):
+        cells = []
+        for name in names:
+            seconds = sum(found[name].values()) if part == "total" else found[name].get(part, 0.0)
+            ms = 1e3 * seconds / args.steps
+            cells.append(f"{ms:8.2f}" + (f" ({ms / (1e3 * base):5.2f}x)" if base else ""))
+        print(f"{part:16}" + "".join(f"{cell:>20}" for cell in cells))
+
+
+if __name__ == "__main__":
+    main()
