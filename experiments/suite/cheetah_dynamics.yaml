@@ -13,3 +13,6 @@ variants:
   LC-SAC: {algo: lcsac}
   rsac: {algo: rsac}
   SAC-history-3: {algo: sac, history_length: 3}
+  # SAC with LC-SAC's LayerNorm critic (critic_layer_norm=auto is on for LC-SAC only): separates what the
+  # critic's LayerNorm does on HalfCheetah from what the context does (seed 0)
+  SAC-ln: {algo: sac, critic_layer_norm: "true", seeds: 1}
