@@ -1,0 +1,19 @@
+# The hidden-task suite (issue 18): HalfCheetah whose body masses and joint damping are scaled by hidden
+# factors drawn log-uniformly from 0.3 to 3 every episode. Chosen by experiments/suite/cheetah_dynamics_search.yaml
+# (1 seed, 100k steps: oracle 602, SAC 427, the oracle 41 % ahead; the issue asks for at least 15 %).
+name: suite_cheetah_dynamics
+steps: 200000
+eval_every: 10000
+seeds: 3
+base: {eval_episodes: 20, checkpoint_every: 25000}
+envs: ["nonstationary/HalfCheetah-v5?params=mass,damping&scale=0.3:3"]
+variants:
+  oracle: {algo: sac, env_options: reveal=true}
+  SAC: {algo: sac}
+  LC-SAC: {algo: lcsac}
+  rsac: {algo: rsac}
+  SAC-history-3: {algo: sac, history_length: 3}
+  # SAC with LC-SAC's LayerNorm critic (critic_layer_norm=auto is on for LC-SAC only): separates what the
+  # critic's LayerNorm does on HalfCheetah from what the context does (seed 0)
+  SAC-ln: {algo: sac, critic_layer_norm: "true", seeds: 1}
+scale: 1.0
