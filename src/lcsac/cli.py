@@ -210,11 +210,11 @@ def _eval(args: argparse.Namespace) -> int:
     if args.episodes is not None and args.episodes < 1:
         raise ConfigError(f"--episodes={args.episodes}: must be >= 1")
     model = load_for_eval(args)
-    result = model.evaluate(args.episodes)
+    episodes = args.episodes or model.config.eval_episodes
+    result = model.evaluate(episodes)
     print(json.dumps(result))
     if args.out is not None:
-        where = {"step": model.step, "env": args.env or model.config.env,
-                 "episodes": args.episodes or model.config.eval_episodes}
+        where = {"step": model.step, "env": args.env or model.config.env, "episodes": episodes}
         args.out.write_text(json.dumps({**where, **result}, indent=1) + "\n")
     return 0
 

@@ -82,9 +82,10 @@ def reference_falls(dirs: list[Path], metric: str = "return") -> list[dict]:
         if gap <= 0:
             continue
         for role in (ORACLE, SAC):
-            falls = [worst_fall(*read_eval(r / run_files.EVAL, column)) for r in variants[role]]
-            out.append({"env": env, "variant": role, "seeds": len(falls), "limit": COLLAPSE_FRACTION * gap,
-                        "flagged": sum(f > COLLAPSE_FRACTION * gap for f in falls), "worst_fall": max(falls)})
+            curves = [read_eval(r / run_files.EVAL, column) for r in variants[role]]
+            out.append({"env": env, "variant": role, "seeds": len(curves), "limit": COLLAPSE_FRACTION * gap,
+                        "flagged": sum(collapsed(*curve, gap) for curve in curves),
+                        "worst_fall": max(worst_fall(*curve) for curve in curves)})
     return out
 
 
