@@ -23,24 +23,32 @@ RUNS = {
     "lcsac-no-state": {"algo": "lcsac", "beta_state": 0.0},  # the defaults before the state decoder
     # the defaults before the standardized state targets and the LayerNorm critic
     "lcsac-raw-no-ln": {"algo": "lcsac", "state_targets": "raw", "critic_layer_norm": "false"},
+    "lcsac-no-ln": {"algo": "lcsac", "critic_layer_norm": "false"},  # today's defaults less the LayerNorm critic
     "lcsac-paper": {"algo": "lcsac", "preset": "paper"},
     "rsac": {"algo": "rsac"},
     "rsac-separate": {"algo": "rsac", "critic_encoder": "separate"},
 }
 
 
-def timed_run(env: str, fields: dict, start: int, steps: int, threads: int) -> tuple[float, float]:
-    """Seconds for `steps` env steps after `start` random ones (learning on), and the seconds of the
-    untimed start (random steps, then the first updates: the encoder warm-up burst and a SAC burst)."""
+def started(env: str, fields: dict, start: int, threads: int, steps: int):
+    """A model trained through `start` random steps and its first updates (the encoder warm-up burst and a
+    SAC burst), evaluation off, set to go on to `start + steps`: the benchmarks' common start."""
     from lcsac import LCSAC, Config
 
     cfg = Config.from_dict({**fields, "env": env, "steps": start, "seed": 0, "threads": threads,
                             "update_start": start, "eval_every": 10**9, "eval_episodes": 1})
     model = LCSAC(cfg)
-    began = time.perf_counter()
     model.learn(progress=False)
-    warmup = time.perf_counter() - began
     model.config = cfg.replace(steps=start + steps)
+    return model
+
+
+def timed_run(env: str, fields: dict, start: int, steps: int, threads: int) -> tuple[float, float]:
+    """Seconds for `steps` env steps after `start` random ones (learning on), and the seconds of the
+    untimed start (random steps, then the first updates: the encoder warm-up burst and a SAC burst)."""
+    began = time.perf_counter()
+    model = started(env, fields, start, threads, steps)
+    warmup = time.perf_counter() - began
     began = time.perf_counter()
     model.learn(progress=False)
     return time.perf_counter() - began, warmup

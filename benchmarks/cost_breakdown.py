@@ -20,11 +20,9 @@ import functools
 import multiprocessing
 import time
 
-RUNS = {
-    "sac": {"algo": "sac"},
-    "lcsac": {"algo": "lcsac"},
-    "lcsac-no-ln": {"algo": "lcsac", "critic_layer_norm": "false"},
-}
+from context_cost import RUNS, started  # the same runs and the same start as context_cost.py
+
+DEFAULT_RUNS = ("sac", "lcsac", "lcsac-no-ln")
 PARTS = ("sac updates", "encoder updates", "refresh D_rl", "context in hand", "rest")
 
 
@@ -41,12 +39,7 @@ def timed(totals: dict, part: str, fn):
 
 def breakdown(env: str, fields: dict, start: int, steps: int) -> dict[str, float]:
     """CPU seconds of each part over `steps` env steps after `start` random ones (learning on)."""
-    from lcsac import LCSAC, Config
-
-    cfg = Config.from_dict({**fields, "env": env, "steps": start, "seed": 0, "threads": 1,
-                            "update_start": start, "eval_every": 10**9, "eval_episodes": 1})
-    model = LCSAC(cfg)
-    model.learn(progress=False)  # the random steps, the warm-up burst and the first SAC burst: untimed
+    model = started(env, fields, start, 1, steps)  # the random steps and the first bursts: untimed
     totals: dict[str, float] = collections.defaultdict(float)
     agent, history = model.agent, model.history
     agent.update_rl = timed(totals, "sac updates", agent.update_rl)
@@ -55,7 +48,6 @@ def breakdown(env: str, fields: dict, start: int, steps: int) -> dict[str, float
     if history is not None:
         history.push = timed(totals, "context in hand", history.push)
         history.refresh = timed(totals, "context in hand", history.refresh)
-    model.config = cfg.replace(steps=start + steps)
     began = time.process_time()
     model.learn(progress=False)
     totals["rest"] = time.process_time() - began - sum(totals.values())
@@ -67,13 +59,13 @@ def main() -> None:
     parser.add_argument("--env", default="lcsac/PointDynamics-v0")
     parser.add_argument("--steps", type=int, default=5000, help="timed env steps after learning starts")
     parser.add_argument("--start", type=int, default=2000, help="random steps before learning starts")
-    parser.add_argument("--only", nargs="*", default=None, choices=list(RUNS))
+    parser.add_argument("--only", nargs="*", default=list(DEFAULT_RUNS), choices=list(RUNS))
     parser.add_argument("--set", nargs="*", default=[], metavar="KEY=VALUE", help="config fields for every run")
     args = parser.parse_args()
     from lcsac import Config
 
     common = dict(Config.parse_assignment(text) for text in args.set)
-    names = args.only or list(RUNS)
+    names = args.only
     found = {}
     ctx = multiprocessing.get_context("spawn")
     for name in names:  # one at a time, each in a fresh process
