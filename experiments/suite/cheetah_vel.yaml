@@ -11,3 +11,5 @@ variants:
   LC-SAC: {algo: lcsac}
   rsac: {algo: rsac}
   SAC-history-3: {algo: sac, history_length: 3}
+  # SAC with LC-SAC's LayerNorm critic: on changing HalfCheetah physics it, not the context, was what helped
+  SAC-ln: {algo: sac, critic_layer_norm: "true", seeds: 1}
