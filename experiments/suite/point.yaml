@@ -23,3 +23,5 @@ variants:
   LC-SAC-before: {algo: lcsac, beta_state: 0.0, state_targets: raw, critic_layer_norm: "false", seeds: 2}
   SAC-history-3: {algo: sac, history_length: 3, seeds: 3}
   rsac: {algo: rsac, seeds: 3}
+  # SAC with LC-SAC's LayerNorm critic (critic_layer_norm=auto is on for LC-SAC only): the fair SAC reference
+  SAC-ln: {algo: sac, critic_layer_norm: "true", seeds: 2}
