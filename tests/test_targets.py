@@ -119,3 +119,41 @@ def test_probe_and_floor_are_the_seeds_means(suite: Path):
     assert rows["LC-SAC"]["probe_r2"] == pytest.approx(0.4) and rows["LC-SAC"]["probe_floor"] == pytest.approx(0.1)
     assert rows["rsac"]["probe_r2"] is None
     assert "| 0.40 (0.10) |" in targets.format_rows(list(rows.values()))
+
+
+def test_candidates_are_read_against_sac_with_the_same_critic_too(suite: Path, tmp_path: Path):
+    run(suite, "E", "SAC-ln", 0, [-45.0] * 10 + [-20.0])
+    run(suite, "E", "SAC-ln", 1, [-45.0] * 10 + [-22.0])  # mean -21: from it to the oracle's -6 is 15
+    rows = {r["variant"]: r for r in targets.rows([suite])}
+    assert rows["LC-SAC"]["over_sac_ln"] == pytest.approx((-14 + 21) / 15)
+    assert rows["rsac"]["over_sac_ln"] == pytest.approx((-25 + 21) / 15)  # behind SAC-ln: negative
+    assert rows["SAC-ln"]["over_sac_ln"] is None and rows["SAC-ln"]["gap_closed"] == pytest.approx(20 / 35)
+    assert rows["LC-SAC"]["missed"] == ["saturated 0.70"]  # information, not a target
+    assert "| over SAC-ln |" in targets.format_rows(list(rows.values()))
+    assert "47%" in targets.format_rows([rows["LC-SAC"]])
+    plain = tmp_path / "plain"  # no oracle: a fraction of SAC-ln's mean
+    run(plain, "H", "SAC", 0, [1000.0, 2000.0])
+    run(plain, "H", "SAC-ln", 0, [1000.0, 4000.0])
+    run(plain, "H", "LC-SAC", 0, [1000.0, 3000.0])
+    lc = {r["variant"]: r for r in targets.rows([plain])}["LC-SAC"]
+    assert lc["of_sac"] == pytest.approx(1.5) and lc["over_sac_ln"] is None
+    assert lc["of_sac_ln"] == pytest.approx(0.75) and "| 0.75× |" in targets.format_rows([lc])
+
+
+def test_sac_ln_is_read_up_to_the_oracle_with_the_same_critic(tmp_path: Path):
+    root = tmp_path / "dyn"
+    run(root, "H", "SAC", 0, [0.0, 800.0])
+    run(root, "H", "oracle", 0, [0.0, 3700.0])  # below SAC-ln: no gap from it
+    run(root, "H", "SAC-ln", 0, [0.0, 4200.0])
+    run(root, "H", "LC-SAC", 0, [0.0, 4400.0])
+    lc = {r["variant"]: r for r in targets.rows([root])}["LC-SAC"]
+    assert lc["over_sac_ln"] is None and lc["of_sac_ln"] == pytest.approx(4400 / 4200)
+    run(root, "H", "oracle-ln", 0, [0.0, 5200.0])
+    rows = {r["variant"]: r for r in targets.rows([root])}
+    assert "oracle-ln" not in rows  # a reference, not a candidate
+    assert rows["LC-SAC"]["over_sac_ln"] == pytest.approx(200 / 1000)
+    assert rows["LC-SAC"]["gap_closed"] == pytest.approx(3600 / 2900)  # the targets still read SAC, oracle
+
+
+def test_no_sac_ln_column_without_sac_ln(suite: Path):
+    assert "SAC-ln" not in targets.format_rows(targets.rows([suite]))

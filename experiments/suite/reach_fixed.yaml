@@ -15,5 +15,3 @@ variants:
   LC-SAC-raw-no-ln: {algo: lcsac, state_targets: raw, critic_layer_norm: "false", seeds: 1}
   rsac: {algo: rsac}
   SAC-history-3: {algo: sac, history_length: 3}
-  # SAC with LC-SAC's LayerNorm critic: the fair SAC reference (seed 0)
-  SAC-ln: {algo: sac, critic_layer_norm: "true", seeds: 1}

@@ -5,8 +5,11 @@ distance to recurrent SAC in standard deviations, whether every seed's context i
 (`saturated` in train.csv) and whether any seed collapsed. Roles are variant names, as in
 experiments/suite/*.yaml: `SAC`, `oracle` and `rsac`; every other variant (LC-SAC, a lever of a screen) is
 a candidate, and so is rsac itself. An env without an oracle (plain MuJoCo, nothing hidden) reads a
-candidate as a fraction of SAC's final mean instead. Reference directories supply the roles a screen did
-not run (the first directory holding an (env, variant) wins).
+candidate as a fraction of SAC's final mean instead. Where the env also has `SAC-ln` (SAC with LC-SAC's
+LayerNorm critic), each candidate is read against it too (*over SAC-ln*, for information, not a target):
+what a candidate adds over SAC with the same critic, the context's own share, up to `oracle-ln` (the
+oracle with that critic) where the env has it, else the oracle. Reference directories supply
+the roles a screen did not run (the first directory holding an (env, variant) wins).
 """
 
 from __future__ import annotations
@@ -23,6 +26,7 @@ from lcsac.figures import pyplot, save
 from lcsac.plotting import METRICS, read_eval, run_dirs
 
 SAC, ORACLE, RSAC = "SAC", "oracle", "rsac"
+SAC_LN, ORACLE_LN = "SAC-ln", "oracle-ln"  # the references with LC-SAC's LayerNorm critic
 GAP_TARGET = 0.6  # a candidate closes at least this fraction of the SAC-to-oracle gap
 PLAIN_TARGET = 0.9  # where nothing is hidden: at least this fraction of SAC's final mean
 SATURATED_LIMIT = 0.5  # every seed's last encoder update has fewer saturated context entries than this
@@ -119,9 +123,12 @@ def rows(dirs: list[Path], metric: str = "return") -> list[dict]:
         sac = finals(variants[SAC], column)[0]
         oracle = finals(variants[ORACLE], column)[0] if ORACLE in variants else None
         rsac = finals(variants[RSAC], column)[0] if RSAC in variants else None
+        sac_ln = float(finals(variants[SAC_LN], column)[0].mean()) if SAC_LN in variants else None
+        top_ln = ORACLE_LN if ORACLE_LN in variants else ORACLE if oracle is not None else None
+        oracle_ln = float(finals(variants[top_ln], column)[0].mean()) if top_ln else None
         gap = float(oracle.mean() - sac.mean()) if oracle is not None else None
         for variant, runs in variants.items():
-            if variant in (SAC, ORACLE):
+            if variant in (SAC, ORACLE, ORACLE_LN):
                 continue
             x, runs = finals(runs, column)
             if not len(x):
@@ -129,8 +136,8 @@ def rows(dirs: list[Path], metric: str = "return") -> list[dict]:
             row = {"env": env, "variant": variant, "seeds": len(x), "final_mean": float(x.mean()),
                    "final_std": float(x.std()), "sac": float(sac.mean()),
                    "oracle": None if oracle is None else float(oracle.mean()), "gap_closed": None,
-                   "of_sac": None, "vs_rsac_sd": None, "max_saturated": None, "collapsed_seeds": 0, "missed": [],
-                   "seed_scores": []}
+                   "of_sac": None, "over_sac_ln": None, "of_sac_ln": None, "vs_rsac_sd": None, "max_saturated": None,
+                   "collapsed_seeds": 0, "missed": [], "seed_scores": []}
             row["probe_r2"], row["probe_floor"] = probe_figures(runs)
             if gap is not None and gap > 0:
                 row["gap_closed"] = (row["final_mean"] - row["sac"]) / gap
@@ -145,6 +152,11 @@ def rows(dirs: list[Path], metric: str = "return") -> list[dict]:
                 row["seed_scores"] = [float(v) / row["sac"] for v in x] if row["sac"] > 0 else []
                 if row["of_sac"] is not None and row["of_sac"] < PLAIN_TARGET:
                     row["missed"].append(f"{row['of_sac']:.2f} x SAC < {PLAIN_TARGET}")
+            if sac_ln is not None and variant != SAC_LN:
+                if oracle_ln is not None and oracle_ln > sac_ln:
+                    row["over_sac_ln"] = (row["final_mean"] - sac_ln) / (oracle_ln - sac_ln)
+                elif sac_ln > 0:  # no oracle above it (plain MuJoCo, or an oracle it beats): a fraction
+                    row["of_sac_ln"] = row["final_mean"] / sac_ln
             if rsac is not None and variant != RSAC and min(len(rsac), len(x)) >= 2:  # a spread to measure in
                 sd = float(np.sqrt((x.var() + rsac.var()) / 2))  # pooled over the two variants' seeds
                 if sd > 0:
@@ -164,13 +176,21 @@ def format_rows(table: list[dict]) -> str:
     def f(value, spec):
         return "-" if value is None else format(value, spec)
 
-    lines = ["| env | variant | seeds | final mean ± std | SAC | oracle | gap closed | × SAC | vs rsac (sd) "
-             "| max saturated | probe (floor) | targets |", "|---" * 12 + "|"]
+    def over(r):  # a share of the gap from SAC-ln to the oracle, else a fraction of SAC-ln's mean
+        if r["over_sac_ln"] is not None:
+            return f(r["over_sac_ln"], ".0%")
+        return "-" if r["of_sac_ln"] is None else f"{r['of_sac_ln']:.2f}×"
+
+    ln = any(r["over_sac_ln"] is not None or r["of_sac_ln"] is not None for r in table)  # where SAC-ln ran
+    lines = ["| env | variant | seeds | final mean ± std | SAC | oracle | gap closed | × SAC | "
+             + ("over SAC-ln | " if ln else "") + "vs rsac (sd) | max saturated | probe (floor) | targets |",
+             "|---" * (13 if ln else 12) + "|"]
     for r in table:
         verdict = "met" if not r["missed"] else "; ".join(r["missed"])
         lines.append(f"| {r['env']} | {r['variant']} | {r['seeds']} | {r['final_mean']:.2f} ± {r['final_std']:.2f} "
                      f"| {r['sac']:.2f} | {f(r['oracle'], '.2f')} | {f(r['gap_closed'], '.0%')} "
-                     f"| {f(r['of_sac'], '.2f')} | {f(r['vs_rsac_sd'], '+.1f')} | {f(r['max_saturated'], '.2f')} "
+                     f"| {f(r['of_sac'], '.2f')} | " + (f"{over(r)} | " if ln else "")
+                     + f"{f(r['vs_rsac_sd'], '+.1f')} | {f(r['max_saturated'], '.2f')} "
                      f"| {f(r['probe_r2'], '.2f')} ({f(r['probe_floor'], '.2f')}) | {verdict} |")
     return "\n".join(lines)
 
@@ -227,7 +247,10 @@ def write(results: Path, references: list[Path], metric: str = "return") -> str:
         f"# {results.name}: the suite's targets ({metric})\n\n{text}\n\n![targets](targets.png)\n\n"
         f"Values at the final step (seeds short of it are left out). *gap closed*: (candidate − SAC) / "
         f"(oracle − SAC), target "
-        f"{GAP_TARGET:.0%}; *× SAC*: where there is no oracle, target {PLAIN_TARGET}; *vs rsac*: difference in "
+        f"{GAP_TARGET:.0%}; *× SAC*: where there is no oracle, target {PLAIN_TARGET}; *over SAC-ln* (where "
+        f"the env has it): the gap read from SAC with LC-SAC's LayerNorm critic to the oracle with it "
+        f"(`oracle-ln`, else the oracle), the context's own share, not a target (a fraction, ×, where no "
+        f"oracle is above SAC-ln); *vs rsac*: difference in "
         f"the two variants' pooled seed std (each with ≥ 2 seeds), target ≥ −1; *max saturated*: the worst "
         f"seed's last encoder update, "
         f"target < {SATURATED_LIMIT}; *probe (floor)*: the seeds' mean probe_r2 and a frozen random "
