@@ -1,4 +1,5 @@
 # The hidden-task suite (issue 18): cheetah-vel with PEARL's 200-step episodes, a hidden target velocity.
+# PEARL scales rewards by 5 with an entropy weight of 1: the same policy objective as SAC's fixed α = 0.2 here.
 name: suite_cheetah_vel
 steps: 300000
 eval_every: 10000
