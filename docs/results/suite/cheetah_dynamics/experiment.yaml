@@ -16,4 +16,6 @@ variants:
   # SAC with LC-SAC's LayerNorm critic (critic_layer_norm=auto is on for LC-SAC only): separates what the
   # critic's LayerNorm does on HalfCheetah from what the context does (seed 0)
   SAC-ln: {algo: sac, critic_layer_norm: "true", seeds: 1}
+  # the oracle with the same critic: SAC-ln ends above the plain oracle here, so the gap needs this one
+  oracle-ln: {algo: sac, env_options: reveal=true, critic_layer_norm: "true", seeds: 1}
 scale: 1.0
