@@ -14,3 +14,5 @@ variants:
   SAC-history-3: {algo: sac, history_length: 3}
   # SAC with LC-SAC's LayerNorm critic: on changing HalfCheetah physics it, not the context, was what helped
   SAC-ln: {algo: sac, critic_layer_norm: "true", seeds: 1}
+  # LC-SAC without the LayerNorm critic: does the critic keep LC-SAC from learning to run here? (seed 0)
+  LC-SAC-no-ln: {algo: lcsac, critic_layer_norm: "false", seeds: 1}
