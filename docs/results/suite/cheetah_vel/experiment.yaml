@@ -1,0 +1,19 @@
+# The hidden-task suite (issue 18): cheetah-vel with PEARL's 200-step episodes, a hidden target velocity.
+# PEARL scales rewards by 5 with an entropy weight of 1: the same policy objective as SAC's fixed α = 0.2 here.
+name: suite_cheetah_vel
+steps: 300000
+eval_every: 10000
+seeds: 3
+base: {eval_episodes: 20, checkpoint_every: 25000, max_episode_steps: 200}
+envs: [metarl/cheetah-vel-v5]
+variants:
+  oracle: {algo: sac, env_options: reveal=true}
+  SAC: {algo: sac}
+  LC-SAC: {algo: lcsac}
+  rsac: {algo: rsac}
+  SAC-history-3: {algo: sac, history_length: 3}
+  # SAC with LC-SAC's LayerNorm critic: on changing HalfCheetah physics it, not the context, was what helped
+  SAC-ln: {algo: sac, critic_layer_norm: "true", seeds: 1}
+  # LC-SAC without the LayerNorm critic: does the critic keep LC-SAC from learning to run here? (seed 0)
+  LC-SAC-no-ln: {algo: lcsac, critic_layer_norm: "false", seeds: 1}
+scale: 1.0
