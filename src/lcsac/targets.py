@@ -124,8 +124,8 @@ def rows(dirs: list[Path], metric: str = "return") -> list[dict]:
         oracle = finals(variants[ORACLE], column)[0] if ORACLE in variants else None
         rsac = finals(variants[RSAC], column)[0] if RSAC in variants else None
         sac_ln = float(finals(variants[SAC_LN], column)[0].mean()) if SAC_LN in variants else None
-        top_ln = ORACLE_LN if ORACLE_LN in variants else ORACLE if oracle is not None else None
-        oracle_ln = float(finals(variants[top_ln], column)[0].mean()) if top_ln else None
+        oracle_ln = (float(finals(variants[ORACLE_LN], column)[0].mean()) if ORACLE_LN in variants
+                     else None if oracle is None else float(oracle.mean()))  # else the oracle, read above
         gap = float(oracle.mean() - sac.mean()) if oracle is not None else None
         for variant, runs in variants.items():
             if variant in (SAC, ORACLE, ORACLE_LN):
