@@ -30,11 +30,13 @@ def test_values_are_coerced_as_users_expect():
 
 
 def test_critic_layer_norm_auto_is_on_only_where_a_context_is_learned():
-    assert [Config.from_dict({"algo": a, "critic_layer_norm": "auto"}).layer_norm_critic
-            for a in ("lcsac", "sac", "rsac")] == [True, False, False]
+    assert [Config.from_dict({"algo": a, "critic_layer_norm": "auto"}).critic_norm
+            for a in ("lcsac", "sac", "rsac")] == ["all", "none", "none"]
+    assert [Config.from_dict({"algo": "sac", "critic_layer_norm": v}).critic_norm
+            for v in ("true", "false", "first", "last")] == ["all", "none", "first", "last"]
     # a YAML boolean, from --set or from a config.yaml saved when the field was a bool, means the same
     assert Config.from_dict({"algo": "sac", "critic_layer_norm": True}).critic_layer_norm == "true"
-    assert Config.from_dict({"critic_layer_norm": False}, saved=True).layer_norm_critic is False
+    assert Config.from_dict({"critic_layer_norm": False}, saved=True).critic_norm == "none"
     assert Config.parse_assignment("critic_layer_norm=true") == ("critic_layer_norm", True)
     with pytest.raises(ConfigError, match="critic_layer_norm"):
         Config.from_dict({"critic_layer_norm": "yes"})
@@ -50,8 +52,9 @@ def test_a_run_resumes_where_auto_resolves_as_it_ran_and_is_stopped_where_not():
     assert changes("sac", "false") == {}  # auto is off for SAC: the same run
     assert changes("lcsac", "false") == {"critic_layer_norm": ("false", "auto")}
     assert changes("lcsac", "true") == {}
+    assert changes("lcsac", "first") == {"critic_layer_norm": ("first", "auto")}
     # a config saved before the field existed ran without it (LEGACY)
-    assert Config.from_dict({"algo": "lcsac"}, saved=True).layer_norm_critic is False
+    assert Config.from_dict({"algo": "lcsac"}, saved=True).critic_norm == "none"
 
 
 @pytest.mark.parametrize("values, key", [

@@ -86,6 +86,7 @@ def test_sac_update_matches_a_straightforward_reference(path):
 @pytest.mark.parametrize(("context_dim", "hidden", "autotune", "compiled", "layer_norm"), [
     (0, [16], True, False, False), (4, [24, 16, 8], True, False, False), (2, [32, 32], False, False, False),
     (2, [32, 32], True, False, True), (4, [24, 16, 8], False, False, True),
+    (4, [24, 16, 8], True, False, "first"), (2, [32, 32], False, False, "last"),
     *[pytest.param(2, [32, 32], True, True, layer_norm, marks=pytest.mark.skipif(
         shutil.which("g++") is None and shutil.which("cc") is None, reason="torch.compile needs a C++ compiler"))
       for layer_norm in (False, True)],

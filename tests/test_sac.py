@@ -1,4 +1,5 @@
 import numpy as np
+import pytest
 import torch
 
 from lcsac import LCSAC
@@ -93,6 +94,25 @@ def test_a_burst_of_updates_equals_the_same_updates_one_by_one(tiny):
                     strict=True):
         torch.testing.assert_close(p, q, atol=1e-6, rtol=0)
     assert models[0].agent.rng.integers(10**9) == models[1].agent.rng.integers(10**9)
+
+
+def test_critic_layer_norm_on_one_layer_normalises_that_layer_only():
+    ln = torch.nn.functional.layer_norm
+    for mode, layer in (("first", 0), ("last", 2)):
+        critic = TwinCritic(5, [8, 6, 4], layer_norm=mode)
+        assert critic.norm_layers == (layer,) and len(critic.norms) == 1
+        assert [norm is not None for norm in critic.norm_at] == [i == layer for i in range(3)]
+        z = []
+        for hidden in critic.layers:
+            hidden.register_forward_hook(lambda m, inp, out, z=z: z.append(out.detach()))
+        with torch.no_grad():
+            q = critic(torch.randn(32, 3), torch.zeros(32, 0), torch.randn(32, 2))
+            for i in range(3):  # each layer's input: relu(x̂) after the normed layer, relu(z) after the others
+                h = torch.relu(ln(z[i], z[i].shape[-1:]) if i == layer else z[i])
+                torch.testing.assert_close(z[i + 1], critic.layers[i + 1](h), atol=1e-5, rtol=0)
+        torch.testing.assert_close(q, z[3].squeeze(-1))
+    with pytest.raises(ValueError, match="layer_norm"):
+        TwinCritic(5, [8], layer_norm="middle")
 
 
 def test_critic_layer_norm_normalises_each_hidden_layer_per_critic():

@@ -42,7 +42,7 @@ class Agent:
         self.sac = SAC(self.obs_dim, self.act_dim, self.context_dim, action_space.low, action_space.high,
                        hidden_sizes=cfg.hidden_sizes, lr=cfg.lr, gamma=cfg.gamma, tau=cfg.tau,
                        alpha=cfg.alpha, autotune_alpha=cfg.autotune_alpha,
-                       critic_layer_norm=cfg.layer_norm_critic).to(self.device)
+                       critic_layer_norm=cfg.critic_norm).to(self.device)
         transition_dim = self.obs_dim + self.act_dim + 1
         self.rsac: RecurrentSAC | None = None
         self.rl_buffer: RLBuffer | None = None

@@ -52,7 +52,7 @@ PRESETS: dict[str, dict[str, Any]] = {"lcsac": {}, "paper": PAPER}
 LEGACY = {"beta_state": 0.0, "state_var_floor": 0.0, "state_targets": "raw", "critic_layer_norm": "false"}
 ENCODER_LEGACY = ("beta_state", "state_var_floor", "state_targets")  # the LEGACY fields only LC-SAC's encoder reads
 # Fields compared by what they resolve to (a property), not by their value: critic_layer_norm=auto is false for sac.
-RESOLVED = {"critic_layer_norm": "layer_norm_critic"}
+RESOLVED = {"critic_layer_norm": "critic_norm"}
 
 
 @dataclass
@@ -146,10 +146,11 @@ class Config:
                               low=0, high=1)
     encoder_input_norm: bool = _opt(False, "standardise the encoder's inputs (s, a, r) by their mean and std "
                                     "over D_c, set before every encoder burst (LC-SAC)")
-    critic_layer_norm: str = _opt("auto", "LayerNorm after every hidden layer of the critics (as RLPD and BRO): "
-                                  "true, false, or auto (on where a context is learned by its own objective, "
-                                  "algo=lcsac, whose critic is steep in c; off for sac and rsac)",
-                                  choices=("auto", "true", "false"))
+    critic_layer_norm: str = _opt("auto", "LayerNorm in the critics' hidden layers (as RLPD and BRO): true "
+                                  "(after every one), first or last (after that one only), false, or auto "
+                                  "(true where a context is learned by its own objective, algo=lcsac, whose "
+                                  "critic is steep in c; false for sac and rsac)",
+                                  choices=("auto", "true", "false", "first", "last"))
 
     # --- recurrent SAC (algo=rsac; the encoders use context_dim, encoder_hidden, context_squash) ---
     segment_length: int = _opt(64, "rsac: L, env steps per training segment (masked past the episode end)", low=1)
@@ -215,9 +216,13 @@ class Config:
         return self.algo == "lcsac"
 
     @property
-    def layer_norm_critic(self) -> bool:
-        """Whether the critics have LayerNorm (`critic_layer_norm`, with auto resolved by the algorithm)."""
-        return self.critic_layer_norm == "true" or (self.critic_layer_norm == "auto" and self.uses_context)
+    def critic_norm(self) -> str:
+        """Which hidden layers of the critics have LayerNorm: all, none, first or last (`critic_layer_norm`,
+        with auto resolved by the algorithm; `sac.norm_layers` reads it)."""
+        setting = self.critic_layer_norm
+        if setting == "auto":
+            setting = "true" if self.uses_context else "false"
+        return {"true": "all", "false": "none"}.get(setting, setting)
 
     @property
     def recurrent(self) -> bool:

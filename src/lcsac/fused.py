@@ -193,19 +193,23 @@ class FusedUpdate:
     @staticmethod
     def _critic_forward(layers, norms, x: Tensor) -> tuple[Tensor, list[Tensor], list[tuple[Tensor, ...]]]:
         """Q_i(x) for every ensemble member, [n, B], the layer inputs [x, h1, h2, ...] and, with LayerNorm
-        (`norms`), each hidden layer's z, x̂ = (z − mean z)/σ, mean z and 1/σ: h = relu(γ x̂ + β), not relu(z)."""
+        (`norms`: per hidden layer its norm or None), each hidden layer's z, x̂ = (z − mean z)/σ, mean z and
+        1/σ, or None where it has no norm: h = relu(γ x̂ + β), not relu(z)."""
         hs, normed = [x.expand(layers[0].weight.shape[0], -1, -1)], []
         for k, layer in enumerate(layers[:-1]):
             z = torch.baddbmm(layer.bias, hs[-1], layer.weight)
-            if norms is not None:
-                x_hat, mean, inv_std = layer_norm(z, norms[k].eps)
+            norm = None if norms is None else norms[k]
+            if norm is None:
+                normed.append(None)
+            else:
+                x_hat, mean, inv_std = layer_norm(z, norm.eps)
                 normed.append((z, x_hat, mean, inv_std))
-                z = torch.addcmul(norms[k].bias, x_hat, norms[k].weight)
+                z = torch.addcmul(norm.bias, x_hat, norm.weight)
             hs.append(z.relu_())
         last = layers[-1]
         return torch.baddbmm(last.bias, hs[-1], last.weight).squeeze(-1), hs, normed
 
-    def _critic_backward(self, hs: list[Tensor], normed: list[tuple[Tensor, ...]], g: Tensor) -> list[Tensor]:
+    def _critic_backward(self, hs: list[Tensor], normed: list[tuple[Tensor, ...] | None], g: Tensor) -> list[Tensor]:
         """Gradients of the critics' parameters (weight, bias per layer, then the LayerNorms' gain and bias)
         from dJ/dq ([n, B, 1]); none for their input."""
         grads: list[Tensor] = []
@@ -214,12 +218,12 @@ class FusedUpdate:
             grads[:0] = [hs[k].mT @ g, g.sum(1, keepdim=True)]
             if k > 0:
                 g, g_norm = self._hidden_backward(g, k, hs, normed)
-                if normed:
+                if normed[k - 1] is not None:
                     x_hat = normed[k - 1][1]
                     norm_grads[:0] = [(g_norm * x_hat).sum(1, keepdim=True), g_norm.sum(1, keepdim=True)]
         return grads + norm_grads
 
-    def _critic_action_grad(self, hs: list[Tensor], normed: list[tuple[Tensor, ...]], g: Tensor,
+    def _critic_action_grad(self, hs: list[Tensor], normed: list[tuple[Tensor, ...] | None], g: Tensor,
                             act_dim: int) -> Tensor:
         """d(Σ_i g_i·Q_i)/da for the last `act_dim` input columns, summed over the ensemble: [B, |a|]."""
         for k in reversed(range(1, len(self.critic))):
@@ -227,18 +231,19 @@ class FusedUpdate:
         return torch.bmm(g, self.critic[0].weight[:, -act_dim:].mT).sum(0)
 
     def _hidden_backward(self, g: Tensor, k: int, hs: list[Tensor],
-                         normed: list[tuple[Tensor, ...]]) -> tuple[Tensor, Tensor]:
+                         normed: list[tuple[Tensor, ...] | None]) -> tuple[Tensor, Tensor]:
         """dJ/dz of the hidden layer whose output is hs[k], from dJ/d(output of critic layer k): back through
         layer k's weights, the ReLU and, with LayerNorm, the norm; with it dJ/d(γ x̂ + β), which gives the
         norm's gain and bias gradients."""
         g_norm = relu_backward(g @ self.critic[k].weight.mT, hs[k])
-        if not normed:
+        if normed[k - 1] is None:
             return g_norm, g_norm
         return layer_norm_backward(g_norm * self.critic_norms[k - 1].weight, *normed[k - 1]), g_norm
 
 
-def _norms(critic: TwinCritic) -> list[EnsembleLayerNorm] | None:
-    return None if critic.norms is None else list(critic.norms)
+def _norms(critic: TwinCritic) -> list[EnsembleLayerNorm | None] | None:
+    """Per hidden layer its LayerNorm or None; None where the critic has none at all."""
+    return None if critic.norms is None else critic.norm_at
 
 
 def _layout_problem(sac: SAC) -> str | None:
@@ -256,7 +261,7 @@ def _layout_problem(sac: SAC) -> str | None:
         return "the critics' layers are not EnsembleLinear"
     if any(c.norms is not None and any(type(m) is not EnsembleLayerNorm for m in c.norms) for c in critics):
         return "the critics' norms are not EnsembleLayerNorm"
-    if (sac.critic.norms is None) != (sac.critic_target.norms is None):
+    if sac.critic.norm_layers != sac.critic_target.norm_layers:
         return "the critic and its target differ in LayerNorm"
     for name in ("q_optimizer", "pi_optimizer", "alpha_optimizer"):
         opt = getattr(sac, name)

@@ -65,17 +65,37 @@ class EnsembleLayerNorm(nn.Module):
         return torch.nn.functional.layer_norm(x, x.shape[-1:], eps=self.eps) * self.weight + self.bias
 
 
-class TwinCritic(nn.Module):
-    """Q_φ1, Q_φ2 (s, a, c) as one ensemble; returns [2, B]. With `layer_norm`, each hidden layer is
-    Linear → LayerNorm → ReLU (RLPD, BRO: it keeps Q estimates from running away)."""
+LAYER_NORM_CHOICES = ("none", "all", "first", "last")  # which hidden layers of a critic have LayerNorm
 
-    def __init__(self, in_dim: int, hidden_sizes: list[int], n: int = 2, layer_norm: bool = False) -> None:
+
+def norm_layers(layer_norm: bool | str, n_hidden: int) -> tuple[int, ...]:
+    """The hidden layers (0-based) with LayerNorm: "all" (True), "none" (False), or only the "first" or "last"."""
+    mode = ("all" if layer_norm else "none") if isinstance(layer_norm, bool) else layer_norm
+    if mode not in LAYER_NORM_CHOICES:
+        raise ValueError(f"layer_norm must be one of {LAYER_NORM_CHOICES}, not {layer_norm!r}")
+    return {"none": (), "all": tuple(range(n_hidden)), "first": (0,), "last": (n_hidden - 1,)}[mode]
+
+
+class TwinCritic(nn.Module):
+    """Q_φ1, Q_φ2 (s, a, c) as one ensemble; returns [2, B]. With `layer_norm`, each hidden layer it names
+    (`norm_layers`) is Linear → LayerNorm → ReLU (RLPD, BRO: it keeps Q estimates from running away);
+    `norms` holds their LayerNorms in layer order, `norm_at[i]` the one of hidden layer i, if any."""
+
+    def __init__(self, in_dim: int, hidden_sizes: list[int], n: int = 2, layer_norm: bool | str = False) -> None:
         super().__init__()
         sizes = [in_dim, *hidden_sizes, 1]
         pairs = zip(sizes[:-1], sizes[1:], strict=True)
         self.layers = nn.ModuleList(EnsembleLinear(n, a, b) for a, b in pairs)
-        self.norms = nn.ModuleList(EnsembleLayerNorm(n, h) for h in hidden_sizes) if layer_norm else None
+        self.norm_layers = norm_layers(layer_norm, len(hidden_sizes))
+        self.norms = nn.ModuleList(EnsembleLayerNorm(n, hidden_sizes[i]) for i in self.norm_layers) \
+            if self.norm_layers else None
         self.n = n
+
+    @property
+    def norm_at(self) -> list[EnsembleLayerNorm | None]:
+        """Per hidden layer, its LayerNorm or None."""
+        found = dict(zip(self.norm_layers, self.norms or [], strict=True))
+        return [found.get(i) for i in range(len(self.layers) - 1)]
 
     def forward(self, obs: Tensor, context: Tensor, act: Tensor) -> Tensor:
         """obs [B, |s|], act [B, |a|]; context [B, d], or [n, B, d] for one context per critic."""
@@ -83,9 +103,9 @@ class TwinCritic(nn.Module):
             x = torch.cat([obs.expand(self.n, -1, -1), context, act.expand(self.n, -1, -1)], dim=-1)
         else:
             x = torch.cat([obs, context, act], dim=-1).expand(self.n, -1, -1)
-        for i, layer in enumerate(self.layers[:-1]):
+        for layer, norm in zip(self.layers[:-1], self.norm_at, strict=True):
             x = layer(x)
-            x = torch.relu(self.norms[i](x) if self.norms is not None else x)
+            x = torch.relu(norm(x) if norm is not None else x)
         return self.layers[-1](x).squeeze(-1)
 
 
@@ -134,7 +154,7 @@ class SAC(nn.Module):
 
     def __init__(self, obs_dim: int, act_dim: int, context_dim: int, act_low, act_high, *,
                  hidden_sizes: list[int], lr: float, gamma: float, tau: float, alpha: float,
-                 autotune_alpha: bool, critic_layer_norm: bool = False) -> None:
+                 autotune_alpha: bool, critic_layer_norm: bool | str = False) -> None:
         super().__init__()
         low = torch.as_tensor(act_low, dtype=torch.float32)
         high = torch.as_tensor(act_high, dtype=torch.float32)
