@@ -1,0 +1,13 @@
+# Issue 18: the LayerNorm critic on cheetah-vel (the suite's protocol, suite/cheetah_vel.yaml). After every
+# hidden layer (LC-SAC's default) LC-SAC never learns to run (seed 0: -396 at 300k); without it it does
+# (-82 at 250k; SAC -199, oracle -68). LayerNorm after one hidden layer only (screens/critic_norm_reach.yaml
+# on reach first); seed 0, read at each evaluation against the suite's runs.
+name: critic_norm_vel
+steps: 300000
+eval_every: 10000
+seeds: 1
+base: {algo: lcsac, eval_episodes: 20, checkpoint_every: 25000, max_episode_steps: 200}
+envs: [metarl/cheetah-vel-v5]
+variants:
+  ln-first: {critic_layer_norm: first}
+  ln-last: {critic_layer_norm: last}
