@@ -49,7 +49,8 @@ DEPARTURES: dict[str, str] = {
     "critic_layer_norm": "auto: on for LC-SAC, whose critic is steep in c (reach-fixed, 50k, 2 seeds: success "
                          "0.65 +- 0.10 with it and standardized state targets, SAC 0.50 +- 0.05; without it "
                          "the mean squared TD error is 78.6 at 50k, SAC's 5.9 at 150k, and LC-SAC collapses); "
-                         "SAC with it: 0.325 +- 0.025",
+                         "SAC with it: 0.325 +- 0.025; against it: on cheetah-vel (seed 0, 300k) LC-SAC with it "
+                         "-396, without -139, SAC -199 (screens/critic_norm_*.yaml: first or last layer only)",
 }
 
 
