@@ -23,7 +23,7 @@ def test_every_experiment_file_expands_to_the_runs_it_names():
                 "suite/reach_fixed": 5 * 3 + 1, "suite/cheetah_vel": 5 * 3 + 1 + 1,
                 "suite/cheetah_dynamics": 5 * 3 + 1 + 1, "suite/mujoco_plain": 2 * 2 * 3,
                 "screens/suite_levers": 2 * 9 * 2, "screens/state_decoding": 3 * 2 * 2, "screens/rsac_design": 3,
-                "screens/cost_levers": 3 * 2 * 2, "screens/critic_norm_reach": 2 * 2, "screens/critic_norm_vel": 2}
+                "screens/cost_levers": 3 * 2 * 2, "screens/critic_norm_reach": 3 * 2, "screens/critic_norm_vel": 3}
     for name, count in expected.items():
         runs = experiments.expand(experiments.load(ROOT / "experiments" / f"{name}.yaml"))
         assert len(runs) == count, name
