@@ -191,7 +191,7 @@ class FusedUpdate:
         return trunk_grads + head_grads
 
     @staticmethod
-    def _critic_forward(layers, norms, x: Tensor) -> tuple[Tensor, list[Tensor], list[tuple[Tensor, ...]]]:
+    def _critic_forward(layers, norms, x: Tensor) -> tuple[Tensor, list[Tensor], list[tuple[Tensor, ...] | None]]:
         """Q_i(x) for every ensemble member, [n, B], the layer inputs [x, h1, h2, ...] and, with LayerNorm
         (`norms`: per hidden layer its norm or None), each hidden layer's z, x̂ = (z − mean z)/σ, mean z and
         1/σ, or None where it has no norm: h = relu(γ x̂ + β), not relu(z)."""
