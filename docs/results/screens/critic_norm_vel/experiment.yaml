@@ -9,7 +9,7 @@ seeds: 1
 base: {algo: lcsac, eval_episodes: 20, checkpoint_every: 25000, max_episode_steps: 200}
 envs: [metarl/cheetah-vel-v5]
 variants:
-  ln-first: {critic_layer_norm: first}
+  ln-first: {critic_layer_norm: first, seeds: 2}  # seed 1: does it learn to run on another seed?
   ln-last: {critic_layer_norm: last}
   # its entropy climbs (2.1 to 3.1) under a fixed alpha = 0.2 while the Q of an action differs from a random
   # one's by 0.9, against a spread of 86 over targets: a tuned alpha (SAC's target entropy -|A|) keeps it down
