@@ -48,8 +48,8 @@ class FusedUpdate:
             actor = sac.actor
             self.trunk = [m for m in actor.trunk if isinstance(m, torch.nn.Linear)]
             self.heads = [actor.mean, actor.log_std]
-            self.critic, self.critic_norms = list(sac.critic.layers), _norms(sac.critic)
-            self.target, self.target_norms = list(sac.critic_target.layers), _norms(sac.critic_target)
+            self.critic, self.critic_norms = list(sac.critic.layers), sac.critic.norm_at
+            self.target, self.target_norms = list(sac.critic_target.layers), sac.critic_target.norm_at
             self.unsupported = self._forward_mismatch()
         if self.unsupported is not None:
             warnings.warn(f"sac_update=fused: {self.unsupported}; running the autograd SAC update instead "
@@ -193,12 +193,12 @@ class FusedUpdate:
     @staticmethod
     def _critic_forward(layers, norms, x: Tensor) -> tuple[Tensor, list[Tensor], list[tuple[Tensor, ...] | None]]:
         """Q_i(x) for every ensemble member, [n, B], the layer inputs [x, h1, h2, ...] and, with LayerNorm
-        (`norms`: per hidden layer its norm or None), each hidden layer's z, x̂ = (z − mean z)/σ, mean z and
-        1/σ, or None where it has no norm: h = relu(γ x̂ + β), not relu(z)."""
+        (`norms`: per hidden layer its norm or None, `TwinCritic.norm_at`), each hidden layer's z,
+        x̂ = (z − mean z)/σ, mean z and 1/σ, or None where it has no norm: h = relu(γ x̂ + β), not relu(z)."""
         hs, normed = [x.expand(layers[0].weight.shape[0], -1, -1)], []
         for k, layer in enumerate(layers[:-1]):
             z = torch.baddbmm(layer.bias, hs[-1], layer.weight)
-            norm = None if norms is None else norms[k]
+            norm = norms[k]
             if norm is None:
                 normed.append(None)
             else:
@@ -239,11 +239,6 @@ class FusedUpdate:
         if normed[k - 1] is None:
             return g_norm, g_norm
         return layer_norm_backward(g_norm * self.critic_norms[k - 1].weight, *normed[k - 1]), g_norm
-
-
-def _norms(critic: TwinCritic) -> list[EnsembleLayerNorm | None] | None:
-    """Per hidden layer its LayerNorm or None; None where the critic has none at all."""
-    return None if critic.norms is None else critic.norm_at
 
 
 def _layout_problem(sac: SAC) -> str | None:
