@@ -50,7 +50,8 @@ DEPARTURES: dict[str, str] = {
                          "0.65 +- 0.10 with it and standardized state targets, SAC 0.50 +- 0.05; without it "
                          "the mean squared TD error is 78.6 at 50k, SAC's 5.9 at 150k, and LC-SAC collapses); "
                          "SAC with it: 0.325 +- 0.025; against it: on cheetah-vel (seed 0, 300k) LC-SAC with it "
-                         "-396, without -139, SAC -199 (screens/critic_norm_*.yaml: first or last layer only)",
+                         "-396, without -139, SAC -199; candidates (screen 9): first layer only (-157, -82 on "
+                         "seeds 0-1; reach 1.00 at 150k, seed 0) or every layer with autotune_alpha (-120; reach 1.00)",
 }
 
 
