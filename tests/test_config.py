@@ -57,6 +57,17 @@ def test_a_run_resumes_where_auto_resolves_as_it_ran_and_is_stopped_where_not():
     assert Config.from_dict({"algo": "lcsac"}, saved=True).critic_norm == "none"
 
 
+def test_a_run_saves_auto_resolved_and_an_unresolved_saved_auto_keeps_what_it_meant():
+    assert Config().saved_dict()["critic_layer_norm"] == {"all": "true", "none": "false"}.get(
+        Config().critic_norm, Config().critic_norm)
+    assert Config.from_dict({"algo": "sac"}).saved_dict()["critic_layer_norm"] == "false"
+    assert Config.from_dict({"critic_layer_norm": "first"}).saved_dict()["critic_layer_norm"] == "first"
+    # before runs saved it resolved, auto meant every layer for LC-SAC and none for the others, whatever it means now
+    assert Config.from_dict({"critic_layer_norm": "auto"}, saved=True).critic_norm == "all"
+    assert Config.from_dict({"algo": "rsac", "critic_layer_norm": "auto"}, saved=True).critic_norm == "none"
+    assert Config.from_dict({"critic_layer_norm": "auto"}).critic_layer_norm == "auto"  # not saved: as given
+
+
 @pytest.mark.parametrize("values, key", [
     ({"batch_size": True}, "batch_size"), ({"tau": 0}, "tau"), ({"gamma": 0}, "gamma"),
     ({"context_batch_size": 1}, "context_batch_size"), ({"buffer_size": 10}, "buffer_size"),
@@ -92,7 +103,9 @@ def test_valid_configs_round_trip_through_yaml(tmp_path_factory, values):
     config = Config.from_dict(values)
     path = tmp_path_factory.mktemp("cfg") / "config.yaml"
     config.to_yaml(path)
-    assert Config.from_yaml(path) == config
+    # a run's config.yaml holds auto resolved; read back as saved it is the same run
+    resolved = config.saved_dict()["critic_layer_norm"]
+    assert Config.from_yaml(path, saved=True) == config.replace(critic_layer_norm=resolved)
 
 
 @settings(max_examples=60, deadline=None)

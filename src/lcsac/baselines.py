@@ -106,6 +106,6 @@ class Baseline:
         if logger:
             weights = {k: v.detach().cpu() for k, v in self.model.policy.state_dict().items()}
             checkpoint.save(out / run_files.CHECKPOINT, {"policy": weights},  # the same atomic, pickle-free format
-                            {"step": self.step, "complete": True, "config": cfg.to_dict(), "baseline": cfg.algo})
+                            {"step": self.step, "complete": True, "config": cfg.saved_dict(), "baseline": cfg.algo})
             logger.close()
         return self.eval_history

@@ -52,7 +52,10 @@ PRESETS: dict[str, dict[str, Any]] = {"lcsac": {}, "paper": PAPER}
 LEGACY = {"beta_state": 0.0, "state_var_floor": 0.0, "state_targets": "raw", "critic_layer_norm": "false"}
 ENCODER_LEGACY = ("beta_state", "state_var_floor", "state_targets")  # the LEGACY fields only LC-SAC's encoder reads
 # Fields compared by what they resolve to (a property), not by their value: critic_layer_norm=auto is false for sac.
+# A run saves them resolved (`Config.saved_dict`), so that a run keeps what it ran with when auto's meaning changes.
 RESOLVED = {"critic_layer_norm": "critic_norm"}
+# What auto meant for a run that saved it unresolved (before runs saved RESOLVED fields resolved): algo -> value.
+SAVED_AUTO = {"critic_layer_norm": {"lcsac": "true"}}
 
 
 @dataclass
@@ -241,8 +244,11 @@ class Config:
 
         A `preset` among `values` is applied first (its fields replace those of `base`), then the other values.
         `saved`: `values` is a run's whole config as saved (config.yaml, a checkpoint): a LEGACY field it lacks
-        ran with its LEGACY value, not with today's default."""
-        values = {**{k: v for k, v in LEGACY.items() if k not in values}, **values} if saved else values
+        ran with its LEGACY value, not with today's default, and an unresolved auto with what auto meant then."""
+        if saved:
+            values = {**{k: v for k, v in LEGACY.items() if k not in values}, **values}
+            values.update({k: meaning.get(values.get("algo", "lcsac"), "false") for k, meaning in SAVED_AUTO.items()
+                           if values[k] == "auto"})
         known = {f.name: f for f in fields(cls)}
         unknown = [k for k in values if k not in known]
         if unknown:
@@ -263,8 +269,14 @@ class Config:
     def to_dict(self) -> dict[str, Any]:
         return dataclasses.asdict(self)
 
+    def saved_dict(self) -> dict[str, Any]:
+        """`to_dict` with every RESOLVED field as it resolved (auto written out): what a run saves."""
+        return {**self.to_dict(), "critic_layer_norm": {"all": "true", "none": "false"}.get(self.critic_norm,
+                                                                                            self.critic_norm)}
+
     def to_yaml(self, path: str | Path) -> None:
-        Path(path).write_text(yaml.safe_dump(self.to_dict(), sort_keys=False))
+        """A run's config.yaml: `saved_dict`, read back with `from_yaml(path, saved=True)`."""
+        Path(path).write_text(yaml.safe_dump(self.saved_dict(), sort_keys=False))
 
     @classmethod
     def from_yaml(cls, path: str | Path, base: Config | None = None, saved: bool = False) -> Config:

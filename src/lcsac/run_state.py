@@ -60,7 +60,7 @@ def save_run(directory: Path, run: RunState, agent: Agent, config: Config,
              "stats": {key: torch.cat(values) for key, values in run.stats.items()}}
     rng = {"global": checkpoint.global_rng_state(), "agent": checkpoint.generator_state(agent.rng),
            **{name: checkpoint.generator_state(gen) for name, gen in generators.items()}}
-    meta = {"lcsac_version": __version__, "config": config.to_dict(), "complete": run.step >= config.steps,
+    meta = {"lcsac_version": __version__, "config": config.saved_dict(), "complete": run.step >= config.steps,
             "mid_episode": not run.needs_reset, **run.saved_fields(), "rng": rng}
     arrays = None
     if config.save_buffers:
