@@ -31,7 +31,7 @@ def test_values_are_coerced_as_users_expect():
 
 def test_critic_layer_norm_auto_is_on_only_where_a_context_is_learned():
     assert [Config.from_dict({"algo": a, "critic_layer_norm": "auto"}).critic_norm
-            for a in ("lcsac", "sac", "rsac")] == ["all", "none", "none"]
+            for a in ("lcsac", "sac", "rsac")] == ["first", "none", "none"]
     assert [Config.from_dict({"algo": "sac", "critic_layer_norm": v}).critic_norm
             for v in ("true", "false", "first", "last")] == ["all", "none", "first", "last"]
     # a YAML boolean, from --set or from a config.yaml saved when the field was a bool, means the same
@@ -51,8 +51,10 @@ def test_a_run_resumes_where_auto_resolves_as_it_ran_and_is_stopped_where_not():
                               Config.from_dict({"algo": algo, "critic_layer_norm": "auto"}))
     assert changes("sac", "false") == {}  # auto is off for SAC: the same run
     assert changes("lcsac", "false") == {"critic_layer_norm": ("false", "auto")}
-    assert changes("lcsac", "true") == {}
-    assert changes("lcsac", "first") == {"critic_layer_norm": ("first", "auto")}
+    assert changes("lcsac", "first") == {}
+    assert changes("lcsac", "true") == {"critic_layer_norm": ("true", "auto")}
+    # saved unresolved (before runs saved it resolved) auto meant every layer for LC-SAC: not today's auto
+    assert changes("lcsac", "auto") == {"critic_layer_norm": ("true", "auto")}
     # a config saved before the field existed ran without it (LEGACY)
     assert Config.from_dict({"algo": "lcsac"}, saved=True).critic_norm == "none"
 

@@ -13,4 +13,4 @@ envs: ["metaworld/reach-v3-10?object=fixed"]
 variants:
   ln-first: {critic_layer_norm: first}  # bounds the input layer's features only: how steep Q can be in c
   ln-last: {critic_layer_norm: last}    # bounds the features Q is read from (Ball et al.: |Q| <= |w|)
-  ln-autotune: {autotune_alpha: true}  # every layer (today's default) with a tuned alpha: critic_norm_vel's lever
+  ln-autotune: {critic_layer_norm: "true", autotune_alpha: true}  # every layer (today's default) with a tuned alpha: critic_norm_vel's lever

@@ -9,10 +9,12 @@ envs: [metarl/cheetah-vel-v5]
 variants:
   oracle: {algo: sac, env_options: reveal=true}
   SAC: {algo: sac}
-  LC-SAC: {algo: lcsac}
+  LC-SAC: {algo: lcsac}   # seeds 0-1 are screens/critic_norm_vel.yaml's ln-first runs (the same configuration)
+  # the defaults until screen 9: LayerNorm after every hidden layer of the critics (seed 0)
+  LC-SAC-ln-all: {algo: lcsac, critic_layer_norm: "true", seeds: 1}
   rsac: {algo: rsac}
   SAC-history-3: {algo: sac, history_length: 3}
-  # SAC with LC-SAC's LayerNorm critic: on changing HalfCheetah physics it, not the context, was what helped
+  # SAC with a LayerNorm critic after every layer (LC-SAC's until screen 9): on changing HalfCheetah physics it, not the context, was what helped
   SAC-ln: {algo: sac, critic_layer_norm: "true", seeds: 1}
   # LC-SAC without the LayerNorm critic: does the critic keep LC-SAC from learning to run here? (seed 0)
   LC-SAC-no-ln: {algo: lcsac, critic_layer_norm: "false", seeds: 1}

@@ -151,7 +151,7 @@ class Config:
                                     "over D_c, set before every encoder burst (LC-SAC)")
     critic_layer_norm: str = _opt("auto", "LayerNorm in the critics' hidden layers (as RLPD and BRO): true "
                                   "(after every one), first or last (after that one only), false, or auto "
-                                  "(true where a context is learned by its own objective, algo=lcsac, whose "
+                                  "(first where a context is learned by its own objective, algo=lcsac, whose "
                                   "critic is steep in c; false for sac and rsac)",
                                   choices=("auto", "true", "false", "first", "last"))
 
@@ -224,7 +224,7 @@ class Config:
         with auto resolved by the algorithm; `sac.norm_layers` reads it)."""
         setting = self.critic_layer_norm
         if setting == "auto":
-            setting = "true" if self.uses_context else "false"
+            setting = "first" if self.uses_context else "false"
         return {"true": "all", "false": "none"}.get(setting, setting)
 
     @property

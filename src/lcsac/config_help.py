@@ -46,12 +46,11 @@ DEPARTURES: dict[str, str] = {
     "refresh_contexts": "contexts as stored at collection time: -18.6 +- 0.4 at 20k; refreshed -11.7 +- 1.6 "
                         "(screen 3)",
     "context_squash": "unbounded contexts make SAC diverge on PointGoal (|c| ~ 16 after one burst)",
-    "critic_layer_norm": "auto: on for LC-SAC, whose critic is steep in c (reach-fixed, 50k, 2 seeds: success "
-                         "0.65 +- 0.10 with it and standardized state targets, SAC 0.50 +- 0.05; without it "
-                         "the mean squared TD error is 78.6 at 50k, SAC's 5.9 at 150k, and LC-SAC collapses); "
-                         "SAC with it: 0.325 +- 0.025; against it: on cheetah-vel (seed 0, 300k) LC-SAC with it "
-                         "-396, without -139, SAC -199; candidates (screen 9): first layer only (-157, -82 on "
-                         "seeds 0-1; reach 1.00 at 150k, seed 0) or every layer with autotune_alpha (-120; reach 1.00)",
+    "critic_layer_norm": "auto: after the first hidden layer for LC-SAC, whose critic is steep in c (reach-fixed, "
+                         "150k, 2 seeds: success 1.00, 0.80; without any the mean squared TD error is 78.6 at 50k "
+                         "and LC-SAC collapses); after every layer (the default until screen 9) cheetah-vel never "
+                         "learns to run (-396 at 300k; first layer only -157, -82 on seeds 0-1, SAC -199); "
+                         "PointGoal -8.1, -9.8 (seeds 0-1); SAC with it: no better (reach 0.325 +- 0.025)",
 }
 
 

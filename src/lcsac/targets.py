@@ -26,7 +26,7 @@ from lcsac.figures import pyplot, save
 from lcsac.plotting import METRICS, read_eval, run_dirs
 
 SAC, ORACLE, RSAC = "SAC", "oracle", "rsac"
-SAC_LN, ORACLE_LN = "SAC-ln", "oracle-ln"  # the references with LC-SAC's LayerNorm critic
+SAC_LN, ORACLE_LN = "SAC-ln", "oracle-ln"  # the references with a LayerNorm critic after every layer
 GAP_TARGET = 0.6  # a candidate closes at least this fraction of the SAC-to-oracle gap
 PLAIN_TARGET = 0.9  # where nothing is hidden: at least this fraction of SAC's final mean
 SATURATED_LIMIT = 0.5  # every seed's last encoder update has fewer saturated context entries than this
@@ -248,7 +248,7 @@ def write(results: Path, references: list[Path], metric: str = "return") -> str:
         f"Values at the final step (seeds short of it are left out). *gap closed*: (candidate − SAC) / "
         f"(oracle − SAC), target "
         f"{GAP_TARGET:.0%}; *× SAC*: where there is no oracle, target {PLAIN_TARGET}; *over SAC-ln* (where "
-        f"the env has it): the gap read from SAC with LC-SAC's LayerNorm critic to the oracle with it "
+        f"the env has it): the gap read from SAC with a LayerNorm critic (every layer) to the oracle with it "
         f"(`oracle-ln`, else the oracle), the context's own share, not a target (a fraction, ×, where no "
         f"oracle is above SAC-ln); *vs rsac*: difference in "
         f"the two variants' pooled seed std (each with ≥ 2 seeds), target ≥ −1; *max saturated*: the worst "

@@ -10,6 +10,10 @@ base: {eval_episodes: 20, checkpoint_every: 10000}
 envs: [lcsac/PointGoal-v0]
 variants:
   LC-SAC: {algo: lcsac}
+  # the defaults until screen 9: LayerNorm after every hidden layer of the critics, not the first only
+  LC-SAC-ln-all: {algo: lcsac, critic_layer_norm: "true"}
+  # the other candidate of screen 9: every layer with a tuned alpha (seeds 0-1)
+  LC-SAC-ln-autotune: {algo: lcsac, critic_layer_norm: "true", autotune_alpha: true, seeds: 2}
   # the defaults before standardized state targets and the LayerNorm critic (reach's screen 8)
   LC-SAC-raw-no-ln: {algo: lcsac, state_targets: raw, critic_layer_norm: "false"}
   # the defaults before the state decoder (screen 7)

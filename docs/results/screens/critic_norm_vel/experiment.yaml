@@ -13,5 +13,5 @@ variants:
   ln-last: {critic_layer_norm: last}
   # its entropy climbs (2.1 to 3.1) under a fixed alpha = 0.2 while the Q of an action differs from a random
   # one's by 0.9, against a spread of 86 over targets: a tuned alpha (SAC's target entropy -|A|) keeps it down
-  ln-autotune: {autotune_alpha: true}
+  ln-autotune: {critic_layer_norm: "true", autotune_alpha: true, seeds: 2}
 scale: 1.0

@@ -11,9 +11,11 @@ variants:
   oracle: {algo: sac, env_options: reveal=true}
   SAC: {algo: sac}
   LC-SAC: {algo: lcsac}
+  # the defaults until screen 9: LayerNorm after every hidden layer of the critics (seeds 0-1)
+  LC-SAC-ln-all: {algo: lcsac, critic_layer_norm: "true", seeds: 2}
   rsac: {algo: rsac}
   SAC-history-3: {algo: sac, history_length: 3}
-  # SAC with LC-SAC's LayerNorm critic (critic_layer_norm=auto is on for LC-SAC only): separates what the
+  # SAC with a LayerNorm critic after every layer (LC-SAC's until screen 9; auto is off for SAC): separates what the
   # critic's LayerNorm does on HalfCheetah from what the context does (seed 0)
   SAC-ln: {algo: sac, critic_layer_norm: "true", seeds: 1}
   # the oracle with the same critic: SAC-ln ends above the plain oracle here, so the gap needs this one

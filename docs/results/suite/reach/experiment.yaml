@@ -11,13 +11,12 @@ variants:
   oracle: {algo: sac, env_options: reveal=true}
   SAC: {algo: sac}
   LC-SAC: {algo: lcsac}
+  # the defaults until screen 9: LayerNorm after every hidden layer of the critics, not the first only
+  LC-SAC-ln-all: {algo: lcsac, critic_layer_norm: "true"}
   # the defaults before standardized state targets and the LayerNorm critic (seed 0, stopped at 60k)
   LC-SAC-raw-no-ln: {algo: lcsac, state_targets: raw, critic_layer_norm: "false", seeds: 1}
   rsac: {algo: rsac}
   SAC-history-3: {algo: sac, history_length: 3}
-  # LayerNorm after the critic's first hidden layer only (screen 9: it lets LC-SAC learn on cheetah-vel, 0.375 at
-  # 50k here over 2 seeds against every layer's 0.65): does it get there by 150k? (seed 0)
-  LC-SAC-ln-first: {algo: lcsac, critic_layer_norm: first, seeds: 1}
-  # every layer with a tuned alpha (screen 9: 60 % of the gap on cheetah-vel; 0.35 here at 50k): by 150k? (seed 0)
-  LC-SAC-ln-autotune: {algo: lcsac, autotune_alpha: true, seeds: 1}
+  # screen 9's other candidate: every layer with a tuned alpha (0.35 at 50k; seeds 0-1)
+  LC-SAC-ln-autotune: {algo: lcsac, critic_layer_norm: "true", autotune_alpha: true, seeds: 2}
 scale: 1.0

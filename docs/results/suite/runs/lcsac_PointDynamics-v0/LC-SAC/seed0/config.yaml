@@ -44,7 +44,7 @@ encoder_precision: float32
 context_batch_size: 128
 encoder_ema: 0.0
 encoder_input_norm: false
-critic_layer_norm: true
+critic_layer_norm: first
 segment_length: 64
 burn_in: 64
 segment_batch_size: 8

@@ -1,7 +1,7 @@
 preset: lcsac
 algo: lcsac
-env: metaworld/reach-v3-10?object=fixed
-steps: 150000
+env: metarl/cheetah-vel-v5
+steps: 300000
 seed: 0
 device: cpu
 threads: 1
@@ -44,7 +44,7 @@ encoder_precision: float32
 context_batch_size: 128
 encoder_ema: 0.0
 encoder_input_norm: false
-critic_layer_norm: first
+critic_layer_norm: auto
 segment_length: 64
 burn_in: 64
 segment_batch_size: 8
@@ -57,7 +57,7 @@ context_update_every: 5000
 context_updates_per_step: 0.1
 eval_every: 10000
 eval_episodes: 20
-max_episode_steps: 0
+max_episode_steps: 200
 log_every: 1000
 checkpoint_every: 25000
 save_buffers: true
