@@ -24,9 +24,9 @@ RUNS = {
     # the defaults before the standardized state targets and the LayerNorm critic
     "lcsac-raw-no-ln": {"algo": "lcsac", "state_targets": "raw", "critic_layer_norm": "false"},
     "lcsac-no-ln": {"algo": "lcsac", "critic_layer_norm": "false"},  # today's defaults less the LayerNorm critic
-    # issue 18's two candidate critics: LayerNorm after the first hidden layer only; every layer with a tuned α
-    "lcsac-ln-first": {"algo": "lcsac", "critic_layer_norm": "first"},
-    "lcsac-ln-autotune": {"algo": "lcsac", "autotune_alpha": True},
+    # the default critic until screen 9 (LayerNorm after every hidden layer), and that with a tuned α
+    "lcsac-ln-all": {"algo": "lcsac", "critic_layer_norm": "true"},
+    "lcsac-ln-autotune": {"algo": "lcsac", "critic_layer_norm": "true", "autotune_alpha": True},
     "lcsac-paper": {"algo": "lcsac", "preset": "paper"},
     "rsac": {"algo": "rsac"},
     "rsac-separate": {"algo": "rsac", "critic_encoder": "separate"},

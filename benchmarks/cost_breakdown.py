@@ -3,7 +3,7 @@
     python benchmarks/cost_breakdown.py [--env lcsac/PointDynamics-v0] [--steps 5000] [--start 2000]
                                         [--set KEY=VALUE ...]
 
-Each configuration (SAC, LC-SAC with its defaults, LC-SAC without the LayerNorm critic) trains in a fresh
+Each configuration (SAC, LC-SAC with its defaults, with every critic layer normed, without LayerNorm) trains in a fresh
 child process from `--start` random steps to `--start + --steps`, as in `context_cost.py`, one thread, with
 the agent's parts wrapped in timers: the SAC updates (`update_rl`), the encoder updates, the refresh of
 D_rl's contexts, the context in hand (`ContextHistory.push`, `refresh`), and the rest (acting, the env,
@@ -22,7 +22,7 @@ import time
 
 from context_cost import RUNS, started  # the same runs and the same start as context_cost.py
 
-DEFAULT_RUNS = ("sac", "lcsac", "lcsac-no-ln")
+DEFAULT_RUNS = ("sac", "lcsac", "lcsac-ln-all", "lcsac-no-ln")
 PARTS = ("sac updates", "encoder updates", "refresh D_rl", "context in hand", "rest")
 
 
