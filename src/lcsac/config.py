@@ -248,7 +248,7 @@ class Config:
         if saved:
             values = {**{k: v for k, v in LEGACY.items() if k not in values}, **values}
             values.update({k: meaning.get(values.get("algo", "lcsac"), "false") for k, meaning in SAVED_AUTO.items()
-                           if values[k] == "auto"})
+                           if values.get(k) == "auto"})
         known = {f.name: f for f in fields(cls)}
         unknown = [k for k in values if k not in known]
         if unknown:
