@@ -60,8 +60,8 @@ def test_a_run_resumes_where_auto_resolves_as_it_ran_and_is_stopped_where_not():
 
 
 def test_a_run_saves_auto_resolved_and_an_unresolved_saved_auto_keeps_what_it_meant():
-    assert Config().saved_dict()["critic_layer_norm"] == {"all": "true", "none": "false"}.get(
-        Config().critic_norm, Config().critic_norm)
+    assert Config().critic_layer_norm == "auto" and Config().saved_dict()["critic_layer_norm"] == "first"
+    assert Config.from_dict({"critic_layer_norm": "true"}).saved_dict()["critic_layer_norm"] == "true"
     assert Config.from_dict({"algo": "sac"}).saved_dict()["critic_layer_norm"] == "false"
     assert Config.from_dict({"critic_layer_norm": "first"}).saved_dict()["critic_layer_norm"] == "first"
     # before runs saved it resolved, auto meant every layer for LC-SAC and none for the others, whatever it means now
