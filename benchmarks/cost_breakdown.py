@@ -3,8 +3,8 @@
     python benchmarks/cost_breakdown.py [--env lcsac/PointDynamics-v0] [--steps 5000] [--start 2000]
                                         [--set KEY=VALUE ...]
 
-Each configuration (SAC, LC-SAC with its defaults, with every critic layer normed, without LayerNorm) trains in a fresh
-child process from `--start` random steps to `--start + --steps`, as in `context_cost.py`, one thread, with
+Each configuration (SAC, LC-SAC with its defaults, with every critic layer normed, without LayerNorm) trains
+in a fresh child process from `--start` random steps to `--start + --steps`, as in `context_cost.py`, one thread, with
 the agent's parts wrapped in timers: the SAC updates (`update_rl`), the encoder updates, the refresh of
 D_rl's contexts, the context in hand (`ContextHistory.push`, `refresh`), and the rest (acting, the env,
 the buffers). Times are CPU time of the process (`time.process_time`), so that other work on the machine

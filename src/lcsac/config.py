@@ -56,6 +56,8 @@ ENCODER_LEGACY = ("beta_state", "state_var_floor", "state_targets")  # the LEGAC
 RESOLVED = {"critic_layer_norm": "critic_norm"}
 # What auto meant for a run that saved it unresolved (before runs saved RESOLVED fields resolved): algo -> value.
 SAVED_AUTO = {"critic_layer_norm": {"lcsac": "true"}}
+# critic_layer_norm's values where the network's spelling (`sac.LAYER_NORM_CHOICES`) differs; first, last: the same
+CRITIC_NORM_OF = {"true": "all", "false": "none"}
 
 
 @dataclass
@@ -225,7 +227,7 @@ class Config:
         setting = self.critic_layer_norm
         if setting == "auto":
             setting = "first" if self.uses_context else "false"
-        return {"true": "all", "false": "none"}.get(setting, setting)
+        return CRITIC_NORM_OF.get(setting, setting)
 
     @property
     def recurrent(self) -> bool:
@@ -271,8 +273,8 @@ class Config:
 
     def saved_dict(self) -> dict[str, Any]:
         """`to_dict` with every RESOLVED field as it resolved (auto written out): what a run saves."""
-        return {**self.to_dict(), "critic_layer_norm": {"all": "true", "none": "false"}.get(self.critic_norm,
-                                                                                            self.critic_norm)}
+        setting = {norm: value for value, norm in CRITIC_NORM_OF.items()}.get(self.critic_norm, self.critic_norm)
+        return {**self.to_dict(), "critic_layer_norm": setting}
 
     def to_yaml(self, path: str | Path) -> None:
         """A run's config.yaml: `saved_dict`, read back with `from_yaml(path, saved=True)`."""
