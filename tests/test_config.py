@@ -75,6 +75,7 @@ def test_a_run_saves_auto_resolved_and_an_unresolved_saved_auto_keeps_what_it_me
     ({"context_batch_size": 1}, "context_batch_size"), ({"buffer_size": 10}, "buffer_size"),
     ({"hidden_sizes": [0]}, "hidden_sizes"), ({"device": "gpu"}, "device"), ({"lr": math.nan}, "lr"),
     ({"beta_kl": 0.2}, "beta_kl"),  # needs a probabilistic context
+    ({"beta_presquash": 0.1, "context_squash": "none"}, "beta_presquash"),  # needs a squash
     ({"autotune_alpha": True, "alpha": 0}, "alpha"),
 ])
 def test_invalid_values_name_the_field(values, key):

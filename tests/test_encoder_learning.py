@@ -1,6 +1,7 @@
 """The encoder must really learn (the authors' released code never stepped its optimizer)."""
 
 import numpy as np
+import pytest
 import torch
 
 from lcsac.agent import Agent
@@ -137,3 +138,36 @@ def test_encoder_ema_is_what_acting_and_d_rl_use_and_moves_by_tau_per_update(tin
         torch.testing.assert_close(ema, old + 0.1 * (trained - old))
     assert any(not torch.equal(e, t) for e, t in zip(agent.encoder_ema.parameters(), agent.encoder.parameters(),
                                                       strict=True))
+
+
+def _anchor_contexts(agent: Agent, windows):
+    """The encoder's context heads at the windows' last steps (window mode, anchors=last)."""
+    h = agent._recurrent(torch.as_tensor(windows.seq)[:, : agent.config.window])
+    return agent.encoder.heads(h[:, -1])
+
+
+def test_the_presquash_penalty_is_the_mean_square_of_the_tanh_input_and_keeps_the_context_off_its_edges():
+    """8 context entries for a 2-d hidden vector at a high encoder lr: without the penalty the unused entries
+    drift into tanh's flat ends (measured: 44 % of entries beyond ±0.99 after 300 updates), with
+    beta_presquash=0.1 none do, and InfoNCE learns as well (2.22 against 2.23)."""
+    fields = dict(context_squash="tanh", context_dim=8, encoder_lr=1e-2)
+    probe = predictable_agent(**fields, beta_presquash=0.1)
+    windows = probe.context_buffer.sample_windows(64, np.random.default_rng(5), probe.config.window,
+                                                  probe.objective.ahead, "window")
+    with torch.no_grad():
+        z = probe.encoder.mu(torch.relu(probe.encoder.output(
+            probe._recurrent(torch.as_tensor(windows.seq)[:, : probe.config.window])[:, -1])))
+        assert torch.allclose(_anchor_contexts(probe, windows).mu, torch.tanh(z))
+    stats = probe.update_encoder(windows)
+    assert stats["loss_presquash"].item() == pytest.approx(z.pow(2).mean().item(), rel=1e-5)
+
+    result = {}
+    for beta in (0.0, 0.1):
+        agent = predictable_agent(**fields, beta_presquash=beta)
+        losses, _ = run(agent, 300)
+        with torch.no_grad():
+            mu = _anchor_contexts(agent, windows).mu
+        result[beta] = (mu.abs() > 0.99).float().mean().item(), np.mean(losses[-10:])
+    (sat_free, loss_free), (sat_pen, loss_pen) = result[0.0], result[0.1]
+    assert sat_free > 0.2 and sat_pen < 0.02, result
+    assert loss_pen < loss_free + 0.2, result

@@ -84,6 +84,7 @@ class Agent:
         if self.objective is not None:
             columns += self.objective.columns
             columns += ["loss_kl"] if self.config.beta_kl > 0 else []
+            columns += ["loss_presquash"] if self.config.beta_presquash > 0 else []
             columns += ["loss_critic_encoder"] if self.config.beta_critic > 0 else []
             columns += self.spread_columns
         return columns
@@ -241,7 +242,8 @@ class Agent:
                 self.encoder_ema.set_input_statistics(stored)
 
     def update_encoder(self, windows: WindowBatch | None = None) -> dict[str, Tensor]:
-        """Phase 3: one step on J_q(ω) = L_CP + β1·L_critic + β2·KL(q(c|e) ‖ N(0, I)) (eq. 5)."""
+        """Phase 3: one step on J_q(ω) = L_CP + β1·L_critic + β2·KL(q(c|e) ‖ N(0, I)) (eq. 5), plus lcsac's
+        `beta_presquash`·E[z²] on the squash's input when set."""
         cfg, encoder = self.config, self.encoder
         assert encoder is not None and self.context_buffer is not None
         if windows is None:
@@ -287,6 +289,10 @@ class Agent:
             loss_kl = dist.kl_to_standard_normal().mean()
             loss = loss + cfg.beta_kl * loss_kl
             stats["loss_kl"] = loss_kl.detach()
+        if cfg.beta_presquash > 0:  # E[z²] on the tanh's input z
+            loss_presquash = dist.pre.pow(2).mean()
+            loss = loss + cfg.beta_presquash * loss_presquash
+            stats["loss_presquash"] = loss_presquash.detach()
 
         # Gradients for ω and W only (the critics are not trained here), straight into the Adam kernel.
         adam_step(self.encoder_optimizer, torch.autograd.grad(loss, self.encoder_parameters))

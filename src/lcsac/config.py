@@ -41,9 +41,9 @@ PAPER = {
     "rl_updates_per_step": 1.0, "history_length": 0,
     "context_dim": 5, "context_type": "deterministic", "context_mode": "window", "context_squash": "none",
     "window": 20, "positive": "sar", "encoder_objective": "infonce", "anchors": "last", "horizon": 1,
-    "beta_critic": 0.0, "beta_kl": 0.0, "beta_state": 0.0, "freeze_encoder": False, "recompute_context": False,
-    "refresh_contexts": False, "bootstrap_context": "next", "critic_layer_norm": "false", "encoder_lr": 3e-4,
-    "encoder_hidden": 128,
+    "beta_critic": 0.0, "beta_kl": 0.0, "beta_presquash": 0.0, "beta_state": 0.0, "freeze_encoder": False,
+    "recompute_context": False, "refresh_contexts": False, "bootstrap_context": "next", "critic_layer_norm": "false",
+    "encoder_lr": 3e-4, "encoder_hidden": 128,
     "context_batch_size": 128, "context_warmup_updates": 0, "context_update_every": 5000,
     "context_updates_per_step": 1.0, "eval_every": 10_000, "eval_episodes": 10,
 }
@@ -117,6 +117,9 @@ class Config:
                                "after it", low=0)
     beta_critic: float = _opt(0.0, "beta_1: weight of the critic loss in the encoder objective", low=0)
     beta_kl: float = _opt(0.0, "beta_2: weight of KL(q(c|e) || N(0, I)) (probabilistic context)", low=0)
+    beta_presquash: float = _opt(0.0, "weight of E[z^2] on the tanh's input z (context_squash=tanh; an lcsac "
+                                 "addition): keeps entries the objective does not use from drifting into "
+                                 "saturation (|c| > 0.99, no gradient left)", low=0)
     beta_state: float = _opt(1.0, "reward objective: weight of decoding each step's change of state too "
                              "(per-dimension variance-normalised; hidden dynamics; unused by infonce)", low=0)
     state_var_floor: float = _opt(0.01, "beta_state: floor each dimension's Var(delta s) at this fraction of the "
@@ -210,6 +213,9 @@ class Config:
             if self.encoder_input_norm and not self.uses_context:
                 errors.append(f"encoder_input_norm=True: only LC-SAC's encoder (algo=lcsac) has input statistics; "
                               f"algo={self.algo}")
+            if self.beta_presquash > 0 and self.context_squash != "tanh":
+                errors.append(f"beta_presquash={self.beta_presquash}: the penalty is on the squash's input; "
+                              "it needs context_squash=tanh")
             if self.beta_kl > 0 and self.context_type != "probabilistic":
                 errors.append(f"beta_kl={self.beta_kl}: the KL term needs context_type=probabilistic")
         if errors:

@@ -19,10 +19,12 @@ LOG_STD_MIN, LOG_STD_MAX = -20.0, 2.0
 
 @dataclass
 class ContextDistribution:
-    """Per-step context statistics, shape [..., d]; `log_std` is None for a deterministic context."""
+    """Per-step context statistics, shape [..., d]; `log_std` is None for a deterministic context, `pre` the
+    squash's input (mu = tanh(pre)) or None without a squash."""
 
     mu: Tensor
     log_std: Tensor | None
+    pre: Tensor | None = None
 
     def sample(self) -> Tensor:
         """c = mu + exp(log_std)·ε (reparameterised), or mu for a deterministic context."""
@@ -38,7 +40,8 @@ class ContextDistribution:
         return 0.5 * (self.mu**2 + var - 1.0 - 2 * self.log_std).sum(-1)
 
     def __getitem__(self, index) -> ContextDistribution:
-        return ContextDistribution(self.mu[index], None if self.log_std is None else self.log_std[index])
+        log_std, pre = (None if x is None else x[index] for x in (self.log_std, self.pre))
+        return ContextDistribution(self.mu[index], log_std, pre)
 
 
 class ContextEncoder(nn.Module):
@@ -89,4 +92,6 @@ class ContextEncoder(nn.Module):
         if self.log_std is not None:
             log_std = self.log_std(z).clamp(LOG_STD_MIN, LOG_STD_MAX)
         mu = self.mu(z)
-        return ContextDistribution(torch.tanh(mu) if self.squash else mu, log_std)
+        if self.squash:
+            return ContextDistribution(torch.tanh(mu), log_std, pre=mu)
+        return ContextDistribution(mu, log_std)
