@@ -146,28 +146,33 @@ def _anchor_contexts(agent: Agent, windows):
     return agent.encoder.heads(h[:, -1])
 
 
-def test_the_presquash_penalty_is_the_mean_square_of_the_tanh_input_and_keeps_the_context_off_its_edges():
+def test_the_presquash_penalty_holds_the_context_off_tanh_s_flat_ends_without_shrinking_it():
     """8 context entries for a 2-d hidden vector at a high encoder lr: without the penalty the unused entries
-    drift into tanh's flat ends (measured: 44 % of entries beyond ±0.99 after 300 updates), with
-    beta_presquash=0.1 none do, and InfoNCE learns as well (2.22 against 2.23)."""
+    drift into tanh's flat ends (measured: 44 % of entries beyond ±0.99 after 300 updates); with
+    beta_presquash=1 none do, the contexts' spread stays (0.58 against 0.64) and InfoNCE learns as well."""
     fields = dict(context_squash="tanh", context_dim=8, encoder_lr=1e-2)
-    probe = predictable_agent(**fields, beta_presquash=0.1)
-    windows = probe.context_buffer.sample_windows(64, np.random.default_rng(5), probe.config.window,
-                                                  probe.objective.ahead, "window")
-    with torch.no_grad():
-        z = probe.encoder.mu(torch.relu(probe.encoder.output(
-            probe._recurrent(torch.as_tensor(windows.seq)[:, : probe.config.window])[:, -1])))
-        assert torch.allclose(_anchor_contexts(probe, windows).mu, torch.tanh(z))
-    stats = probe.update_encoder(windows)
-    assert stats["loss_presquash"].item() == pytest.approx(z.pow(2).mean().item(), rel=1e-5)
-
-    result = {}
-    for beta in (0.0, 0.1):
-        agent = predictable_agent(**fields, beta_presquash=beta)
+    result, agents = {}, {}
+    for beta in (0.0, 1.0):
+        agents[beta] = agent = predictable_agent(**fields, beta_presquash=beta)
         losses, _ = run(agent, 300)
+        windows = agent.context_buffer.sample_windows(256, np.random.default_rng(5), agent.config.window,
+                                                      agent.objective.ahead, "window")
         with torch.no_grad():
             mu = _anchor_contexts(agent, windows).mu
-        result[beta] = (mu.abs() > 0.99).float().mean().item(), np.mean(losses[-10:])
-    (sat_free, loss_free), (sat_pen, loss_pen) = result[0.0], result[0.1]
+        result[beta] = (mu.abs() > 0.99).float().mean().item(), mu.std(0).mean().item(), np.mean(losses[-10:])
+    (sat_free, std_free, loss_free), (sat_pen, std_pen, loss_pen) = result[0.0], result[1.0]
     assert sat_free > 0.2 and sat_pen < 0.02, result
-    assert loss_pen < loss_free + 0.2, result
+    assert std_pen > 0.8 * std_free and loss_pen < loss_free + 0.2, result
+
+    # the term is E[max(|z| - 2, 0)^2] on the tanh's input, here on the saturated encoder's windows
+    agent = agents[0.0]
+    agent.config = agent.config.replace(beta_presquash=1.0)
+    windows = agent.context_buffer.sample_windows(256, np.random.default_rng(6), agent.config.window,
+                                                  agent.objective.ahead, "window")
+    with torch.no_grad():
+        z = agent.encoder.mu(torch.relu(agent.encoder.output(
+            agent._recurrent(torch.as_tensor(windows.seq)[:, : agent.config.window])[:, -1])))
+        assert torch.allclose(_anchor_contexts(agent, windows).mu, torch.tanh(z))
+    expected = (z.abs() - 2).clamp(min=0).pow(2).mean().item()
+    assert expected > 0.1
+    assert agent.update_encoder(windows)["loss_presquash"].item() == pytest.approx(expected, rel=1e-5)

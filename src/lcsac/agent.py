@@ -19,7 +19,7 @@ from lcsac import objectives
 from lcsac.buffers import ContextBuffer, RLBuffer, SegmentBatch, WindowBatch
 from lcsac.config import Config
 from lcsac.context import ContextHistory
-from lcsac.encoder import ContextEncoder
+from lcsac.encoder import PRESQUASH_MARGIN, ContextEncoder
 from lcsac.fused import FusedUpdate
 from lcsac.kernels import adam, adam_step, lerp_
 from lcsac.probe import SATURATION
@@ -243,7 +243,7 @@ class Agent:
 
     def update_encoder(self, windows: WindowBatch | None = None) -> dict[str, Tensor]:
         """Phase 3: one step on J_q(ω) = L_CP + β1·L_critic + β2·KL(q(c|e) ‖ N(0, I)) (eq. 5), plus lcsac's
-        `beta_presquash`·E[z²] on the squash's input when set."""
+        `beta_presquash`·E[max(|z| − 2, 0)²] on the squash's input when set."""
         cfg, encoder = self.config, self.encoder
         assert encoder is not None and self.context_buffer is not None
         if windows is None:
@@ -289,8 +289,8 @@ class Agent:
             loss_kl = dist.kl_to_standard_normal().mean()
             loss = loss + cfg.beta_kl * loss_kl
             stats["loss_kl"] = loss_kl.detach()
-        if cfg.beta_presquash > 0:  # E[z²] on the tanh's input z
-            loss_presquash = dist.pre.pow(2).mean()
+        if cfg.beta_presquash > 0:  # E[max(|z| − 2, 0)²] on the tanh's input z: nothing while |c| < tanh 2
+            loss_presquash = (dist.pre.abs() - PRESQUASH_MARGIN).clamp(min=0).pow(2).mean()
             loss = loss + cfg.beta_presquash * loss_presquash
             stats["loss_presquash"] = loss_presquash.detach()
 

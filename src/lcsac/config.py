@@ -117,9 +117,9 @@ class Config:
                                "after it", low=0)
     beta_critic: float = _opt(0.0, "beta_1: weight of the critic loss in the encoder objective", low=0)
     beta_kl: float = _opt(0.0, "beta_2: weight of KL(q(c|e) || N(0, I)) (probabilistic context)", low=0)
-    beta_presquash: float = _opt(0.0, "weight of E[z^2] on the tanh's input z (context_squash=tanh; an lcsac "
-                                 "addition): keeps entries the objective does not use from drifting into "
-                                 "saturation (|c| > 0.99, no gradient left)", low=0)
+    beta_presquash: float = _opt(0.0, "weight of E[max(|z| - 2, 0)^2] on the tanh's input z (context_squash=tanh; "
+                                 "an lcsac addition): holds entries off tanh's flat ends (|c| > 0.99, no gradient "
+                                 "left) without shrinking those inside", low=0)
     beta_state: float = _opt(1.0, "reward objective: weight of decoding each step's change of state too "
                              "(per-dimension variance-normalised; hidden dynamics; unused by infonce)", low=0)
     state_var_floor: float = _opt(0.01, "beta_state: floor each dimension's Var(delta s) at this fraction of the "

@@ -15,6 +15,10 @@ import torch
 from torch import Tensor, nn
 
 LOG_STD_MIN, LOG_STD_MAX = -20.0, 2.0
+# `beta_presquash` penalises the squash's input beyond ±this (|c| = tanh 2 ≈ 0.96, where tanh' ≈ 0.07): an
+# entry inside costs nothing, so the penalty cannot shrink a live context (an L2 penalty did: with it the
+# decoders rescale and the contexts shrink, 4× in context_std on cheetah-vel), only hold it off the flat ends.
+PRESQUASH_MARGIN = 2.0
 
 
 @dataclass
