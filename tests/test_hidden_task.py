@@ -183,13 +183,16 @@ def test_warmup_burst_runs_once_at_update_start_before_any_sac_update(tiny):
 
 
 def test_a_short_run_with_the_defaults_carries_the_goal_far_better_than_a_frozen_encoder():
-    """Measured at 10,000 steps (seed 0, 1 thread, the defaults before the LayerNorm critic): probe_r2 0.83
-    against 0.34, return -23.6 against -38.6; today's defaults pass the same margins.
-    (At 5000 steps the two probes can still be level: a random LSTM's features say something about the goal.)"""
+    """10,000 steps of the defaults, networks included, against the same with the encoder frozen (PointGoal,
+    seed 0). Measured with today's first-layer LayerNorm critic: probe_r2 SEED0 and seed 2 0.76 against 0.45,
+    return SEED0R and -22.3 against -36.8 (2 threads). With 64-unit networks, as this test had, it was fragile:
+    seed 0 0.64 against 0.48 (2 threads), 0.77 against 0.48 (1 thread), seed 2 0.48 against 0.44 and a
+    return no better than the frozen encoder's, even at 15,000 steps. (At 5000 steps the two probes can still
+    be level: a random LSTM's features say something about the goal.)"""
     from lcsac.trainer import LCSAC
     from tests.conftest import THREADS
 
-    cfg = Config(steps=10_000, eval_every=10_000, eval_episodes=60, hidden_sizes=[64, 64], threads=THREADS)
+    cfg = Config(steps=10_000, eval_every=10_000, eval_episodes=60, threads=THREADS)
     trained, frozen = (LCSAC(c).learn()[-1] for c in (cfg, cfg.replace(freeze_encoder=True)))
     assert trained["probe_r2"] > frozen["probe_r2"] + 0.25, (trained, frozen)
     assert trained["return_mean"] > frozen["return_mean"] + 5.0, (trained, frozen)
