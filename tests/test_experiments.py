@@ -6,6 +6,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import torch
 import yaml
 
 from lcsac import LCSAC, checkpoint, experiments, figures, plotting
@@ -104,6 +105,28 @@ def test_local_runner_completes_skips_and_resumes(tmp_path, capsys):
     grid.write_text(yaml.safe_dump(spec))
     assert main(["run", str(grid), "--out", str(out), "--workers", "2"]) == 0
     assert set(plotting.collect(out)["lcsac_PointGoal-v0"]) == {"SAC", "LC-SAC"}
+
+
+def test_a_grid_whose_steps_grow_extends_its_complete_runs_to_what_a_longer_run_gives(tmp_path, capsys):
+    grid, out, longer = tiny_grid(tmp_path), tmp_path / "results", tmp_path / "longer"
+    spec = yaml.safe_load(grid.read_text())
+    spec["seeds"], spec["variants"] = [0], {"LC-SAC": {"algo": "lcsac"}}
+    grid.write_text(yaml.safe_dump(spec))
+    assert main(["run", str(grid), "--out", str(out), "--workers", "1"]) == 0
+    spec["steps"] = 450
+    grid.write_text(yaml.safe_dump(spec))
+    assert main(["run", str(grid), "--out", str(longer), "--workers", "1"]) == 0  # 450 steps at once
+    assert main(["run", str(grid), "--out", str(out), "--workers", "1"]) == 0  # the 300-step run, extended
+    counts = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    assert (counts["resumed"], counts["trained"], counts["skipped"]) == (1, 0, 0)
+    run = experiments.expand(experiments.load(grid))[0].path
+    rows = [list(csv.DictReader((d / run / "eval.csv").open())) for d in (out, longer)]
+    assert [int(r["step"]) for r in rows[0]] == [0, 150, 300, 450]
+    assert [r["return_mean"] for r in rows[0]] == [r["return_mean"] for r in rows[1]]
+    saved = [checkpoint.load(d / run / "checkpoint", with_arrays=False)[0]["agent"]["sac"] for d in (out, longer)]
+    assert all(torch.equal(v, saved[1][k]) for k, v in saved[0].items())
+    assert main(["run", str(grid), "--out", str(out), "--workers", "1"]) == 0  # complete at 450: skipped
+    assert json.loads(capsys.readouterr().out.strip().splitlines()[-1])["skipped"] == 1
 
 
 def synthetic(results: Path) -> None:

@@ -3,9 +3,9 @@
 An experiment names environments, variants (config fields that differ between curves), seeds and a
 step budget. It expands into one ordinary run directory per (environment, variant, seed):
 `OUT/<env>/<variant>/seed<k>/`. `--scale S` multiplies `steps` and `eval_every` for a quick look; the
-scale is recorded in `OUT/experiment.yaml`. The runner skips complete runs and resumes interrupted ones.
-A run that raises does not stop the grid: its error is recorded in its `failed.json`, the others go on,
-and running the grid again retries it. One runner per results directory, one writer per run (`lcsac.lock`).
+scale is recorded in `OUT/experiment.yaml`. The runner skips complete runs (extends them if `steps` grew)
+and resumes interrupted ones. A run that raises does not stop the grid: its error is recorded in its `failed.json`,
+the others go on, and running the grid again retries it. One runner per results dir, one writer per run (`lcsac.lock`).
 
     name: fig6_metaworld
     steps: 1000000
@@ -120,9 +120,12 @@ def status(run_dir: Path) -> str:
 
 def _state(meta: dict | None) -> str:
     """`status` of a run from its checkpoint's meta.json (None: no checkpoint)."""
-    if meta is None:
-        return "new"
-    return "complete" if meta.get("complete") else "partial"
+    return "new" if meta is None else "complete" if meta.get("complete") else "partial"
+
+
+def _shorter(meta: dict | None, config: Config) -> bool:
+    """Made for fewer steps than the grid's: resumed to them (a complete run as `train --resume --steps`)."""
+    return meta is not None and int(meta["config"]["steps"]) < config.steps
 
 
 def run_status(run_dir: Path) -> dict:
@@ -191,10 +194,11 @@ def _train_or_resume(path: Path, config: dict, threads: int) -> str:
     if mismatch:
         record_failure(path, ConfigError(mismatch))
         return "failed"
-    if state == "complete":
+    longer = {"steps": config.steps} if _shorter(meta, config) else {}
+    if state == "complete" and not longer:
         return "skipped"
     (path / run_files.FAILED).unlink(missing_ok=True)  # a retry
-    model = LCSAC.load(path, resume=True, threads=threads) if state == "partial" else make_trainer(config)
+    model = make_trainer(config) if state == "new" else LCSAC.load(path, resume=True, threads=threads, **longer)
     try:
         model.learn(out=path, progress=False)
     except Exception as e:
@@ -202,7 +206,7 @@ def _train_or_resume(path: Path, config: dict, threads: int) -> str:
         return "failed"
     if model.interrupted:  # a stop signal: checkpointed at an episode end, to be resumed
         return "stopped"
-    return "resumed" if state == "partial" else "trained"
+    return "trained" if state == "new" else "resumed"
 
 
 def _config_mismatch(meta: dict | None, config: Config) -> str | None:
@@ -249,9 +253,8 @@ def _count(counts: dict, out: Path, run: Run, result: str, bar=None) -> None:
 
 
 def _plan(runs: list[Run], out: Path, progress: bool | None):
-    """The runs still to do, the counts so far and a progress bar over all. Complete runs are skipped; one
-    made with another configuration than the grid's fails (recorded in its failed.json, nothing else
-    touched), and its failed.json goes again once the grid and the run agree."""
+    """The runs to do (complete ones are skipped unless the grid has more steps), the counts so far and a bar;
+    a run made with another configuration fails (in its failed.json, nothing touched) until they agree."""
     from tqdm import tqdm
 
     counts = {"trained": 0, "resumed": 0, "skipped": 0, "failed": 0, "busy": 0, "stopped": 0, "failures": []}
@@ -259,10 +262,10 @@ def _plan(runs: list[Run], out: Path, progress: bool | None):
     for run in runs:
         path = out / run.path
         meta = _checkpoint_meta(path)
-        if _state(meta) != "complete":
+        mismatch = _config_mismatch(meta, run.config)
+        if _state(meta) != "complete" or (_shorter(meta, run.config) and not mismatch):
             todo.append(run)
             continue
-        mismatch = _config_mismatch(meta, run.config)
         if mismatch:
             record_failure(path, ConfigError(mismatch))
             _count(counts, out, run, "failed")
