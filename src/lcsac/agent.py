@@ -19,7 +19,7 @@ from lcsac import objectives
 from lcsac.buffers import ContextBuffer, RLBuffer, SegmentBatch, WindowBatch
 from lcsac.config import Config
 from lcsac.context import ContextHistory
-from lcsac.encoder import PRESQUASH_MARGIN, ContextEncoder
+from lcsac.encoder import ContextEncoder
 from lcsac.fused import FusedUpdate
 from lcsac.kernels import adam, adam_step, lerp_
 from lcsac.probe import SATURATION
@@ -290,7 +290,7 @@ class Agent:
             loss = loss + cfg.beta_kl * loss_kl
             stats["loss_kl"] = loss_kl.detach()
         if cfg.beta_presquash > 0:  # E[max(|z| − 2, 0)²] on the tanh's input z: nothing while |c| < tanh 2
-            loss_presquash = (dist.pre.abs() - PRESQUASH_MARGIN).clamp(min=0).pow(2).mean()
+            loss_presquash = dist.presquash_excess()
             loss = loss + cfg.beta_presquash * loss_presquash
             stats["loss_presquash"] = loss_presquash.detach()
 

@@ -43,6 +43,12 @@ class ContextDistribution:
         var = (2 * self.log_std).exp()
         return 0.5 * (self.mu**2 + var - 1.0 - 2 * self.log_std).sum(-1)
 
+    def presquash_excess(self) -> Tensor:
+        """E[max(|pre| − PRESQUASH_MARGIN, 0)²] over every entry: `beta_presquash`'s term (squashed contexts)."""
+        if self.pre is None:
+            raise ValueError("the presquash term needs a squashed context (context_squash=tanh)")
+        return (self.pre.abs() - PRESQUASH_MARGIN).clamp(min=0).pow(2).mean()
+
     def __getitem__(self, index) -> ContextDistribution:
         log_std, pre = (None if x is None else x[index] for x in (self.log_std, self.pre))
         return ContextDistribution(self.mu[index], log_std, pre)

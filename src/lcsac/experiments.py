@@ -262,8 +262,8 @@ def _plan(runs: list[Run], out: Path, progress: bool | None):
     for run in runs:
         path = out / run.path
         meta = _checkpoint_meta(path)
-        mismatch = _config_mismatch(meta, run.config)
-        if _state(meta) != "complete" or (_shorter(meta, run.config) and not mismatch):
+        mismatch = _config_mismatch(meta, run.config) if _state(meta) == "complete" else None  # else: the worker's
+        if _state(meta) != "complete" or (not mismatch and _shorter(meta, run.config)):  # new, partial, to extend
             todo.append(run)
             continue
         if mismatch:
