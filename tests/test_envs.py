@@ -140,6 +140,31 @@ def test_dynamics_wrapper_changes_the_physics_and_restores_it_exactly():
     assert np.array_equal(model.body_mass, nominal["mass"])
 
 
+def test_gear_weakens_each_motor_by_a_factor_of_its_own_and_the_oracle_sees_all_six():
+    env = envs.make("nonstationary/HalfCheetah-v5?params=gear&scale=0.1:1")
+    model, nominal = env.unwrapped.model, env.unwrapped.model.actuator_gear.copy()
+    _, info = env.reset(seed=0)
+    gears = np.array(info["dynamics"]["gear"])
+    assert gears.shape == (6,) and len(set(gears)) == 6 and np.all((gears >= 0.1) & (gears <= 1))
+    np.testing.assert_allclose(model.actuator_gear, nominal * gears[:, None])
+    np.testing.assert_allclose(info["hidden_task"], np.log(gears), rtol=1e-6)
+
+    # A motor's force is its gear times its control: halving motor 0 alone halves that joint's torque.
+    env.unwrapped.data.ctrl[:] = 1.0
+    import mujoco
+    mujoco.mj_forward(model, env.unwrapped.data)
+    torque = env.unwrapped.data.qfrc_actuator[3:].copy()  # the six hinge joints after the root's 3 dofs
+    np.testing.assert_allclose(torque, nominal[:, 0] * gears, rtol=1e-6)
+
+    oracle = envs.make("nonstationary/HalfCheetah-v5?params=gear,mass&scale=0.1:1&reveal=true")
+    obs, info = oracle.reset(seed=1)
+    assert obs.shape == (17 + 7,) and np.allclose(obs[-7:], info["hidden_task"])
+    assert isinstance(info["dynamics"]["mass"], float)
+    oracle.unwrapped.model.actuator_gear[:] = 0  # restore puts back the nominal gears, whatever happened
+    oracle.get_wrapper_attr("restore")()
+    np.testing.assert_array_equal(oracle.unwrapped.model.actuator_gear, nominal)
+
+
 def getattr_path(model, param):
     from lcsac.envs.dynamics import _field
 

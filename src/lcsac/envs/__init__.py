@@ -160,10 +160,10 @@ def _build_mujoco(name: str, opts: dict[str, str], max_steps: int) -> gym.Env:
 
 
 def _build_nonstationary(name: str, opts: dict[str, str], max_steps: int) -> gym.Env:
-    from lcsac.envs.dynamics import PARAMS, NonStationaryDynamics
+    from lcsac.envs.dynamics import DEFAULT_PARAMS, PARAMS, NonStationaryDynamics
 
     reveal = _flag(opts)
-    params = tuple(opts.get("params", ",".join(PARAMS)).split(","))
+    params = tuple(opts.get("params", ",".join(DEFAULT_PARAMS)).split(","))
     unknown = [p for p in params if p not in PARAMS]
     if unknown or not params:
         raise EnvError(f"option params={','.join(params)}: choose from {', '.join(PARAMS)}")
@@ -206,7 +206,8 @@ FAMILIES = {f.name: f for f in (
     Family("mujoco", tuple(f"mujoco/{t}" for t in MUJOCO_TASKS), {}, _build_mujoco),
     Family("nonstationary", ("nonstationary/HalfCheetah-v5",
                              "nonstationary/Hopper-v5?params=mass,damping&scale=0.5:2&every=200"),
-           {"params": "comma list of mass, damping, friction, gravity (all)",
+           {"params": "comma list of mass, damping, friction, gravity, gear (one factor per actuator) "
+                      "(mass,damping,friction,gravity)",
             "scale": "LOW:HIGH range of the log-uniform factors (0.5:2)",
             "every": "episode, or K to redraw every K steps (episode)", "reveal": _REVEAL}, _build_nonstationary),
     Family("metarl", ("metarl/cheetah-vel-v5?scale=0:3", "metarl/cheetah-dir-v5"),

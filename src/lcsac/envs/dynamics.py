@@ -2,7 +2,9 @@
 
 `NonStationaryDynamics` scales a MuJoCo model's body masses, joint damping, geom friction and gravity
 by factors drawn log-uniformly from [low, high], once per episode or again every K steps (a change in
-the middle of an episode). Each draw is applied to the nominal values, so nothing drifts, and `info`
+the middle of an episode); `gear` scales each actuator's gear by a factor of its own (weakened or
+strengthened motors, the "crippled joint" family of meta-RL: which motor is weak changes the best action,
+where a heavier body mostly changes how hard the task is). Each draw is applied to the nominal values, so nothing drifts, and `info`
 carries the current factors. `CheetahTarget` changes HalfCheetah's reward instead: a target velocity
 (`cheetah-vel`) or a direction (`cheetah-dir`) per episode. Both draw from the env's own `np_random`,
 so they are seeded by `reset(seed=...)` and saved with the run's checkpoints.
@@ -18,9 +20,11 @@ import math
 import gymnasium as gym
 import numpy as np
 
-PARAMS = ("mass", "damping", "friction", "gravity")
+PARAMS = ("mass", "damping", "friction", "gravity", "gear")
+DEFAULT_PARAMS = PARAMS[:4]  # without `params=`: the four bulk factors, as before `gear`
+PER_ACTUATOR = ("gear",)  # one factor per actuator (a row of actuator_gear each); the others, one per param
 _FIELDS = {"mass": ("body_mass",), "damping": ("dof_damping",), "friction": ("geom_friction",),
-           "gravity": ("opt", "gravity")}
+           "gravity": ("opt", "gravity"), "gear": ("actuator_gear",)}
 
 
 def _field(model, param: str) -> np.ndarray:
@@ -76,7 +80,7 @@ class _Resampling(gym.Wrapper, gym.utils.RecordConstructorArgs):
 class NonStationaryDynamics(_Resampling):
     """Scale chosen physical parameters of a MuJoCo env by log-uniform factors in [low, high]."""
 
-    def __init__(self, env: gym.Env, params: tuple[str, ...] = PARAMS, low: float = 0.5, high: float = 2.0,
+    def __init__(self, env: gym.Env, params: tuple[str, ...] = DEFAULT_PARAMS, low: float = 0.5, high: float = 2.0,
                  every: int | None = None) -> None:
         model = getattr(env.unwrapped, "model", None)
         if model is None:
@@ -84,28 +88,35 @@ class NonStationaryDynamics(_Resampling):
         super().__init__(env, every, params=tuple(params), low=low, high=high)
         self.params, self.low, self.high = tuple(params), low, high
         self.nominal = {p: _field(model, p).copy() for p in self.params}
-        self.factors = {p: 1.0 for p in self.params}
-        self.hidden_task_dim = len(self.params)
+        self.sizes = {p: model.nu if p in PER_ACTUATOR else 1 for p in self.params}
+        self.factors = {p: np.ones(self.sizes[p]) for p in self.params}
+        self.hidden_task_dim = sum(self.sizes.values())
 
     def resample(self) -> None:
         log_low, log_high = math.log(self.low), math.log(self.high)
         model = self.env.unwrapped.model
         for p in self.params:
-            self.factors[p] = float(math.exp(self.np_random.uniform(log_low, log_high)))
-            _field(model, p)[:] = self.nominal[p] * self.factors[p]
+            self.factors[p] = np.exp(self.np_random.uniform(log_low, log_high, size=self.sizes[p]))
+            _field(model, p)[:] = self.nominal[p] * self._shaped(p, self.factors[p])
 
     def restore(self) -> None:
         """Put the nominal parameters back exactly."""
         model = self.env.unwrapped.model
         for p in self.params:
             _field(model, p)[:] = self.nominal[p]
-            self.factors[p] = 1.0
+            self.factors[p] = np.ones(self.sizes[p])
+
+    def _shaped(self, param: str, factors: np.ndarray) -> np.ndarray | float:
+        """A per-actuator factor scales its actuator's row; a bulk factor the whole field."""
+        return factors[:, None] if param in PER_ACTUATOR else float(factors[0])
 
     def describe(self) -> dict:
-        return {"dynamics": dict(self.factors)}
+        """The factors in force: a float per bulk param, a list (one per actuator) for `gear`."""
+        return {"dynamics": {p: [float(f) for f in self.factors[p]] if p in PER_ACTUATOR
+                             else float(self.factors[p][0]) for p in self.params}}
 
     def hidden_task(self) -> np.ndarray:
-        return np.log([self.factors[p] for p in self.params]).astype(np.float32)
+        return np.log(np.concatenate([self.factors[p] for p in self.params])).astype(np.float32)
 
 
 class CheetahTarget(_Resampling):
