@@ -4,8 +4,8 @@
 by factors drawn log-uniformly from [low, high], once per episode or again every K steps (a change in
 the middle of an episode); `gear` scales each actuator's gear by a factor of its own (weakened or
 strengthened motors, the "crippled joint" family of meta-RL: which motor is weak changes the best action,
-where a heavier body mostly changes how hard the task is). Each draw is applied to the nominal values, so nothing drifts, and `info`
-carries the current factors. `CheetahTarget` changes HalfCheetah's reward instead: a target velocity
+where a heavier body mostly changes how hard the task is). Each draw is applied to the nominal values,
+so nothing drifts, and `info` carries the current factors. `CheetahTarget` changes HalfCheetah's reward instead: a target velocity
 (`cheetah-vel`) or a direction (`cheetah-dir`) per episode. Both draw from the env's own `np_random`,
 so they are seeded by `reset(seed=...)` and saved with the run's checkpoints.
 
