@@ -5,8 +5,8 @@ by factors drawn log-uniformly from [low, high], once per episode or again every
 the middle of an episode); `gear` scales each actuator's gear by a factor of its own (weakened or
 strengthened motors, the "crippled joint" family of meta-RL: which motor is weak changes the best action,
 where a heavier body mostly changes how hard the task is). Each draw is applied to the nominal values,
-so nothing drifts, and `info` carries the current factors. `CheetahTarget` changes HalfCheetah's reward instead: a target velocity
-(`cheetah-vel`) or a direction (`cheetah-dir`) per episode. Both draw from the env's own `np_random`,
+so nothing drifts, and `info` carries the current factors. `CheetahTarget` changes HalfCheetah's reward
+instead: a target velocity (`cheetah-vel`) or a direction (`cheetah-dir`) per episode. Both draw from the env's own `np_random`,
 so they are seeded by `reset(seed=...)` and saved with the run's checkpoints.
 
 `info["hidden_task"]` is the task in force for the next step (after any redraw): the log of each factor,
