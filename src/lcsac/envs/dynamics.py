@@ -6,8 +6,8 @@ the middle of an episode); `gear` scales each actuator's gear by a factor of its
 strengthened motors, the "crippled joint" family of meta-RL: which motor is weak changes the best action,
 where a heavier body mostly changes how hard the task is). Each draw is applied to the nominal values,
 so nothing drifts, and `info` carries the current factors. `CheetahTarget` changes HalfCheetah's reward
-instead: a target velocity (`cheetah-vel`) or a direction (`cheetah-dir`) per episode. Both draw from the env's own `np_random`,
-so they are seeded by `reset(seed=...)` and saved with the run's checkpoints.
+instead: a target velocity (`cheetah-vel`) or a direction (`cheetah-dir`) per episode. Both draw from
+the env's own `np_random`, so they are seeded by `reset(seed=...)` and saved with the run's checkpoints.
 
 `info["hidden_task"]` is the task in force for the next step (after any redraw): the log of each factor,
 or the target velocity / direction.
