@@ -1,6 +1,6 @@
-# Issue 18's cost target (LC-SAC <= 1.5 x SAC's time per env step): missed on PointDynamics, 1.56x on a quiet
-# machine and 1.67x in CPU time next to two grids (benchmarks/cost_breakdown.py: the encoder's updates are
-# 0.32x of SAC's step, the LayerNorm critic 0.2-0.29x). The two config-only levers on the encoder's share,
+# Issue 18's cost target (LC-SAC <= 1.5 x SAC's time per env step): with today's first-layer LayerNorm critic,
+# on a quiet machine, PointDynamics 1.42x, reach 1.57x, cheetah-vel 1.49x (README, Performance; the
+# encoder's updates are about 0.3x of SAC's step, benchmarks/cost_breakdown.py). The two config-only levers on the encoder's share,
 # screened in the loop on the three point rows before reach (50k, then metaworld/reach-v3-10?object=fixed
 # at 50k against screen 8's runs): half the encoder updates per burst (250 of every 5000 steps, about
 # -0.16x), or half the windows per update (InfoNCE and the decoders see 64 windows, about -0.12x).
