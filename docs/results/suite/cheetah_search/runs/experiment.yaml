@@ -7,6 +7,7 @@ base:
   checkpoint_every: 20000
 envs:
 - nonstationary/HalfCheetah-v5?params=mass,damping&scale=0.3:3
+- nonstationary/HalfCheetah-v5?params=gear&scale=0.1:1
 variants:
   SAC:
     algo: sac
