@@ -96,7 +96,8 @@ class NonStationaryDynamics(_Resampling):
         log_low, log_high = math.log(self.low), math.log(self.high)
         model = self.env.unwrapped.model
         for p in self.params:
-            self.factors[p] = np.exp(self.np_random.uniform(log_low, log_high, size=self.sizes[p]))
+            draws = self.np_random.uniform(log_low, log_high, size=self.sizes[p])
+            self.factors[p] = np.array([math.exp(x) for x in draws])  # math.exp: the bulk factors of before, to the bit
             _field(model, p)[:] = self.nominal[p] * self._shaped(p, self.factors[p])
 
     def restore(self) -> None:
