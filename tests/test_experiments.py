@@ -9,7 +9,7 @@ import pytest
 import torch
 import yaml
 
-from lcsac import LCSAC, checkpoint, experiments, figures, plotting
+from lcsac import LCSAC, checkpoint, experiments, figures, grid_state, plotting
 from lcsac.cli import main
 from lcsac.config import ConfigError
 
@@ -68,7 +68,7 @@ def test_local_runner_completes_skips_and_resumes(tmp_path, capsys):
     model = LCSAC(first.config)
     model._stop.set()
     model.learn(out=out / first.path, progress=False)
-    assert model.interrupted and experiments.status(out / first.path) == "partial"
+    assert model.interrupted and grid_state.status(out / first.path) == "partial"
 
     assert main(["run", str(grid), "--out", str(out), "--workers", "2"]) == 0
     printed = capsys.readouterr().out
@@ -99,7 +99,7 @@ def test_local_runner_completes_skips_and_resumes(tmp_path, capsys):
     counts = json.loads(captured.out.strip().splitlines()[-1])
     assert (counts["skipped"], counts["failed"]) == (2, 2)
     assert "lr: run 0.0003, grid 0.001" in captured.err and "move the run directory away" in captured.err
-    assert [row["state"] for row in experiments.grid_status(out)].count("complete") == 4  # nothing was touched
+    assert [row["state"] for row in grid_state.grid_status(out)].count("complete") == 4  # nothing was touched
     assert set(plotting.collect(out)["lcsac_PointGoal-v0"]) == {"SAC"}  # summaries leave them out
     spec["variants"]["LC-SAC"].pop("lr")  # the grid as it was: the runs are its own again
     grid.write_text(yaml.safe_dump(spec))
@@ -195,7 +195,7 @@ def test_an_sb3_baseline_writes_the_cores_eval_csv(algo, tmp_path):
     # PPO finishes its 2048-step rollout before it is evaluated, so it may stop past the budget
     assert int(rows[0]["step"]) == 0 and int(rows[-1]["step"]) >= 300 and len(rows) >= 2
     assert all(-100 < float(r["return_mean"]) < 0 for r in rows)
-    assert experiments.status(out) == "complete"
+    assert grid_state.status(out) == "complete"
     state, meta, _ = checkpoint.load(out / "checkpoint")  # tensors only, read with weights_only=True
     assert state["policy"] and meta["baseline"] == algo
 

@@ -12,7 +12,7 @@ from pathlib import Path
 import pytest
 import yaml
 
-from lcsac import LCSAC, experiments, lock
+from lcsac import LCSAC, experiments, grid_state, lock
 from lcsac.cli import main
 from lcsac.lock import LOCK_FILE, DirectoryLock, LockError
 
@@ -162,7 +162,7 @@ def test_status_of_a_results_directory(tiny, tmp_path, capsys):
     partial._stop.set()  # as Ctrl-C does: stop at the first episode end, with a checkpoint
     partial.learn(out=env / "partial" / "seed0")
     assert partial.interrupted
-    from lcsac.experiments import record_failure
+    from lcsac.grid_state import record_failure
     LCSAC(tiny(algo="sac", steps=100)).learn(out=env / "failed" / "seed0")
     meta = env / "failed" / "seed0" / "checkpoint" / "meta.json"
     meta.write_text(json.dumps({**json.loads(meta.read_text()), "complete": False}))
@@ -256,7 +256,7 @@ def test_ctrl_c_stops_the_grid_with_checkpoints_and_the_rerun_resumes(tmp_path):
     assert runner.returncode == 130, err
     assert "grid stopped: 3 runs not finished" in err and "Traceback" not in err
     assert json.loads(outs.splitlines()[-1])["stopped"] == 3
-    states = {row["run"]: row["state"] for row in experiments.grid_status(out)}
+    states = {row["run"]: row["state"] for row in grid_state.grid_status(out)}
     assert states == {"lcsac_PointGoal-v0/SAC/seed0": "partial"}  # the others never started
     with pytest.raises(ProcessLookupError):  # the worker is gone with the runner
         os.kill(worker, 0)
@@ -271,7 +271,7 @@ def test_a_grid_worker_whose_runner_was_killed_checkpoints_and_exits(tmp_path):
     releases the lock and exits (instead of idling forever); the rerun resumes the run."""
     runner, _, _, run = start_sac_grid(tmp_path, "orphan", 1, 100000, 500, GRID_BASE,
                                        stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    worker, first = lock.read_holder(run)["pid"], experiments.run_status(run)["step"]
+    worker, first = lock.read_holder(run)["pid"], grid_state.run_status(run)["step"]
     runner.kill()
     runner.wait()
 
@@ -286,5 +286,5 @@ def test_a_grid_worker_whose_runner_was_killed_checkpoints_and_exits(tmp_path):
         time.sleep(0.2)
     assert not alive(), "the orphaned worker is still alive"
     assert not (run / ".lock").exists()  # released, not left behind by a dead process
-    assert experiments.status(run) == "partial"
-    assert experiments.run_status(run)["step"] > first  # checkpointed again on its way out
+    assert grid_state.status(run) == "partial"
+    assert grid_state.run_status(run)["step"] > first  # checkpointed again on its way out

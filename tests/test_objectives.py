@@ -10,7 +10,7 @@ import torch
 import yaml
 from torch import nn
 
-from lcsac import LCSAC, envs, experiments, objectives
+from lcsac import LCSAC, envs, grid_state, objectives
 from lcsac.config import Config
 from lcsac.contrastive import InfoNCE
 from lcsac.decoder import RewardDecoder
@@ -195,6 +195,6 @@ def test_a_run_saved_before_the_state_decoder_existed_loads_as_it_ran(tiny, tmp_
     (run / "checkpoint" / "meta.json").write_text(json.dumps(meta))
     model = LCSAC.load(run, resume=True)
     assert model.config.beta_state == 0.0 and model.agent.objective.net[-1].out_features == 1
-    meta = experiments._checkpoint_meta(run)
-    assert experiments._config_mismatch(meta, tiny(steps=300, beta_state=0.0)) is None
-    assert "beta_state: run 0.0, grid 1.0" in experiments._config_mismatch(meta, tiny(steps=300))
+    meta = grid_state.checkpoint_meta(run)
+    assert grid_state.config_mismatch(meta, tiny(steps=300, beta_state=0.0)) is None
+    assert "beta_state: run 0.0, grid 1.0" in grid_state.config_mismatch(meta, tiny(steps=300))

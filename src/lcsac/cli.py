@@ -12,7 +12,7 @@ import shutil
 import sys
 from pathlib import Path
 
-from lcsac import lock, run_files
+from lcsac import grid_state, lock, run_files
 from lcsac.baselines import make_trainer
 from lcsac.checkpoint import CheckpointError
 from lcsac.config import SB3_ALGOS, Config, ConfigError
@@ -298,11 +298,9 @@ def _run(args: argparse.Namespace) -> int:
 
 
 def _status(args: argparse.Namespace) -> int:
-    from lcsac import experiments
-
     if not args.directory.is_dir():
         raise ConfigError(f"{args.directory}: no such directory")
-    rows = experiments.grid_status(args.directory)
+    rows = grid_state.grid_status(args.directory)
     if not rows:
         raise ConfigError(f"{args.directory}: no run directory (config.yaml) there or below")
     if args.json:

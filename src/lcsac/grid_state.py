@@ -1,0 +1,88 @@
+"""The state of a run directory on disk, as the grid runner and `lcsac status` read it: complete, partial
+(a checkpoint to resume from), new; failed (its `failed.json`), running (a live lock), made with another
+configuration than the grid's, or for fewer steps than it asks."""
+
+from __future__ import annotations
+
+import json
+import socket
+import time
+import traceback
+from pathlib import Path
+
+from lcsac import lock, run_files
+from lcsac.config import ENCODER_LEGACY, Config
+
+
+def checkpoint_meta(run_dir: Path) -> dict | None:
+    from lcsac import checkpoint
+
+    found = checkpoint.find(run_dir / run_files.CHECKPOINT)
+    return None if found is None else json.loads((found / run_files.META).read_text())
+
+
+def status(run_dir: Path) -> str:
+    """'complete', 'partial' (a checkpoint to resume from) or 'new' (a failed run counts by its checkpoint)."""
+    return state_of(checkpoint_meta(run_dir))
+
+
+def state_of(meta: dict | None) -> str:
+    """`status` of a run from its checkpoint's meta.json (None: no checkpoint)."""
+    return "new" if meta is None else "complete" if meta.get("complete") else "partial"
+
+
+def shorter(meta: dict | None, config: Config) -> bool:
+    """Made for fewer steps than the grid's: resumed to them (a complete run as `train --resume --steps`)."""
+    return meta is not None and int(meta["config"]["steps"]) < config.steps
+
+
+def run_status(run_dir: Path) -> dict:
+    """What `lcsac status` prints of one run: state (complete, partial, failed, running, new), the last
+    checkpointed step, the error of a failed run, the lock's holder of a running one."""
+    meta = checkpoint_meta(run_dir)
+    row: dict = {"step": None if meta is None else meta.get("step")}
+    holder = lock.read_holder(run_dir)
+    failed = run_dir / run_files.FAILED
+    if holder is not None and lock.holder_is_live(holder):
+        row.update(state="running", holder=lock.describe(holder))
+    elif meta is not None and meta.get("complete"):
+        row["state"] = "complete"
+    elif failed.exists():
+        row.update(state="failed", error=json.loads(failed.read_text()).get("error", "?"))
+    else:
+        row["state"] = "partial" if meta is not None else "new"
+    return row
+
+
+def grid_status(directory: Path) -> list[dict]:
+    """`run_status` of the run `directory` is, or of every run below it (by path)."""
+    runs = [directory] if (directory / run_files.CONFIG).exists() else sorted(
+        p.parent for p in directory.rglob(run_files.CONFIG) if p.parent != directory)
+    return [{"run": str(r.relative_to(directory)) if r != directory else str(r), **run_status(r)} for r in runs]
+
+
+def config_mismatch(meta: dict | None, config: Config) -> str | None:
+    """Why the run whose checkpoint `meta` is is not the grid's run (its checkpoint was made with other
+    fields: a default or the experiment file changed since), or None. Only steps, device and threads may
+    differ."""
+    from lcsac.trainer import RESUMABLE_CHANGES, config_changes
+
+    if meta is None:
+        return None
+    # these LEGACY fields (a default that changed) belong to LC-SAC's encoder objective: SAC and rsac never read them
+    ignored = set(RESUMABLE_CHANGES) | (set() if config.uses_context else set(ENCODER_LEGACY))
+    changes = config_changes(Config.from_dict(meta["config"], saved=True), config, ignored)
+    if not changes:
+        return None
+    differ = "; ".join(f"{k}: run {v!r}, grid {x!r}" for k, (v, x) in changes.items())
+    return (f"the run was made with another configuration than the grid's ({differ}): a default or "
+            f"the experiment file changed since; move the run directory away, or name the variant anew")
+
+
+def record_failure(run_dir: Path, error: BaseException) -> None:
+    """`failed.json`: the error's last line (what the runner prints), the traceback's end, when and where."""
+    text = f"{type(error).__name__}: {error}".strip().splitlines()[-1]
+    trace = "".join(traceback.format_exception(type(error), error, error.__traceback__))[-4000:]
+    run_dir.mkdir(parents=True, exist_ok=True)
+    (run_dir / run_files.FAILED).write_text(json.dumps({"error": text, "traceback": trace, "time": time.time(),
+                                                        "host": socket.gethostname()}, indent=1))
