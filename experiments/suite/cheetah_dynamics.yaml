@@ -19,8 +19,9 @@ variants:
   # screen 11 (docs/results/screens/README.md): the defaults' context dies in the warm-up burst here; the
   # hinge on the pre-squash activations keeps it alive at step 2000. Does it stay alive, and does it help?
   LC-SAC-presquash-1: {algo: lcsac, beta_presquash: 1.0, seeds: 2}
-  # SAC with LC-SAC's critic (LayerNorm after its first hidden layer): what LC-SAC gains without its
-  # context; seed 0 of LC-SAC, its context dead from step 2000, ends level with the oracle (1467 / 1435)
-  SAC-ln-first: {algo: sac, critic_layer_norm: first, seeds: 2}
+  # SAC with today's LC-SAC critic (LayerNorm after its first hidden layer; `summarize --targets` reads every
+  # candidate against it too): what LC-SAC gains without its context; seed 0 of LC-SAC, its context dead
+  # from step 2000, ends level with the oracle (1467 / 1435)
+  SAC-ln: {algo: sac, critic_layer_norm: first, seeds: 2}
   rsac: {algo: rsac, seeds: 1}
   SAC-history-3: {algo: sac, history_length: 3, seeds: 1}

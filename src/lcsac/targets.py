@@ -26,7 +26,7 @@ from lcsac.figures import pyplot, save
 from lcsac.plotting import METRICS, read_eval, run_dirs
 
 SAC, ORACLE, RSAC = "SAC", "oracle", "rsac"
-SAC_LN, ORACLE_LN = "SAC-ln", "oracle-ln"  # the references with a LayerNorm critic after every layer
+SAC_LN, ORACLE_LN = "SAC-ln", "oracle-ln"  # the references with LC-SAC's LayerNorm critic (the file says where)
 GAP_TARGET = 0.6  # a candidate closes at least this fraction of the SAC-to-oracle gap
 PLAIN_TARGET = 0.9  # where nothing is hidden: at least this fraction of SAC's final mean
 SATURATED_LIMIT = 0.5  # every seed's last encoder update has fewer saturated context entries than this
