@@ -40,17 +40,16 @@ def run_status(run_dir: Path) -> dict:
     """What `lcsac status` prints of one run: state (complete, partial, failed, running, new), the last
     checkpointed step, the error of a failed run, the lock's holder of a running one."""
     meta = checkpoint_meta(run_dir)
+    state = state_of(meta)
     row: dict = {"step": None if meta is None else meta.get("step")}
     holder = lock.read_holder(run_dir)
     failed = run_dir / run_files.FAILED
     if holder is not None and lock.holder_is_live(holder):
         row.update(state="running", holder=lock.describe(holder))
-    elif meta is not None and meta.get("complete"):
-        row["state"] = "complete"
-    elif failed.exists():
+    elif state != "complete" and failed.exists():
         row.update(state="failed", error=json.loads(failed.read_text()).get("error", "?"))
     else:
-        row["state"] = "partial" if meta is not None else "new"
+        row["state"] = state
     return row
 
 
