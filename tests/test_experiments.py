@@ -50,6 +50,22 @@ def test_a_bad_variant_is_named_in_the_error():
         experiments.expand(spec)
 
 
+def test_only_keeps_the_runs_its_patterns_match(tmp_path, capsys):
+    runs = experiments.expand(experiments.load(ROOT / "experiments" / "suite" / "cheetah_dynamics.yaml"))
+    assert [(r.variant, r.seed) for r in experiments.select(runs, ["*/LC-SAC/seed1"])] == [("LC-SAC", 1)]
+    kept = experiments.select(runs, ["*/oracle*/seed1", "*/SAC/seed0"])  # a run matching any is kept
+    assert sorted((r.variant, r.seed) for r in kept) == [("SAC", 0), ("oracle", 1), ("oracle-ln", 1)]
+    assert experiments.select(runs, []) == runs
+    with pytest.raises(ConfigError, match=f"matches none of the {len(runs)} runs"):
+        experiments.select(runs, ["*/LC-SAC/seed7"])
+    grid = tiny_grid(tmp_path)
+    assert main(["run", str(grid), "--out", str(tmp_path / "r"), "--dry-run", "--only", "*/SAC/*"]) == 0
+    listed = capsys.readouterr().out.splitlines()
+    assert [line.split()[0] for line in listed] == ["lcsac_PointGoal-v0/SAC/seed0", "lcsac_PointGoal-v0/SAC/seed1"]
+    assert main(["run", str(grid), "--out", str(tmp_path / "r"), "--only", "nothing"]) == 2
+    assert "matches none of the 4 runs" in capsys.readouterr().err and not (tmp_path / "r").exists()
+
+
 def tiny_grid(tmp_path: Path) -> Path:
     spec = {"name": "tiny", "steps": 300, "eval_every": 150, "seeds": 2, "envs": ["lcsac/PointGoal-v0"],
             "base": {"hidden_sizes": [16, 16], "encoder_hidden": 8, "update_start": 100, "batch_size": 16,

@@ -63,6 +63,9 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--scale", type=float, default=1.0, help="multiply steps and eval_every (default: 1)")
     run.add_argument("--workers", type=int, default=None, help="runs at a time (default: one per core)")
     run.add_argument("--dry-run", action="store_true", help="list the runs and exit")
+    run.add_argument("--only", action="append", default=[], metavar="PATTERN",
+                     help="only the runs whose ENV/VARIANT/seedK (as --dry-run lists them) matches this shell "
+                          "pattern, e.g. '*/LC-SAC/seed1' (repeatable: a run matching any is kept)")
     run.add_argument("--backend", choices=["local", "ray"], default="local",
                      help="local processes, or Ray (a local instance unless --address is given)")
     run.add_argument("--address", default=None, help="Ray cluster address (with --backend ray)")
@@ -268,7 +271,7 @@ def _run(args: argparse.Namespace) -> int:
     from lcsac.trainer import available_cores
 
     spec = experiments.load(args.experiment)
-    runs = experiments.expand(spec, args.scale)
+    runs = experiments.select(experiments.expand(spec, args.scale), args.only)
     if args.dry_run:
         for r in runs:
             print(f"{r.path}  steps={r.config.steps} eval_every={r.config.eval_every}")
@@ -278,7 +281,7 @@ def _run(args: argparse.Namespace) -> int:
     if workers < 1:
         raise ConfigError(f"--workers={workers}: must be >= 1")
     with lock.hold(args.out, break_lock=args.break_lock):  # one runner per results directory
-        experiments.write_record(spec, args.scale, args.out)
+        experiments.write_record(spec, args.scale, args.out, args.only)
         if args.backend == "ray":
             counts = experiments.run_ray(runs, args.out, workers, max(1, cores // workers), args.address)
         else:

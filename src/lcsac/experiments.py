@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import concurrent.futures
 import contextlib
+import fnmatch
 import json
 import multiprocessing
 import os
@@ -104,6 +105,18 @@ def expand(spec: dict, scale: float = 1.0) -> list[Run]:
                     raise ConfigError(f"variant {variant}: {e}") from None
                 runs.append(Run(env, variant, seed, config))
     return runs
+
+
+def select(runs: list[Run], patterns: list[str]) -> list[Run]:
+    """The runs whose path (ENV/VARIANT/seedK, as `--dry-run` lists it) matches one of the shell patterns,
+    e.g. `*/LC-SAC/seed1`: a part of a grid run on its own (another core, another machine) into the same layout."""
+    if not patterns:
+        return runs
+    kept = [r for r in runs if any(fnmatch.fnmatchcase(str(r.path), p) for p in patterns)]
+    if not kept:
+        raise ConfigError(f"--only {' '.join(patterns)}: matches none of the {len(runs)} runs "
+                          f"(ENV/VARIANT/seedK; `lcsac run FILE --out DIR --dry-run` lists them)")
+    return kept
 
 
 def run_one(run_dir: str, config: dict, threads: int) -> str:
@@ -322,6 +335,7 @@ def run_ray(runs: list[Run], out: Path, workers: int, cores_per_run: int = 1, ad
             ray.shutdown()
 
 
-def write_record(spec: dict, scale: float, out: Path) -> None:
+def write_record(spec: dict, scale: float, out: Path, only: list[str] | None = None) -> None:
     out.mkdir(parents=True, exist_ok=True)
-    (out / "experiment.yaml").write_text(yaml.safe_dump({**spec, "scale": scale}, sort_keys=False))
+    record = {**spec, "scale": scale, **({"only": list(only)} if only else {})}
+    (out / "experiment.yaml").write_text(yaml.safe_dump(record, sort_keys=False))
