@@ -248,7 +248,7 @@ def write(results: Path, references: list[Path], metric: str = "return") -> str:
         f"Values at the final step (seeds short of it are left out). *gap closed*: (candidate − SAC) / "
         f"(oracle − SAC), target "
         f"{GAP_TARGET:.0%}; *× SAC*: where there is no oracle, target {PLAIN_TARGET}; *over SAC-ln* (where "
-        f"the env has it): the gap read from SAC with a LayerNorm critic (every layer) to the oracle with it "
+        f"the env has it): the gap read from SAC with LC-SAC's LayerNorm critic (`SAC-ln`) to the oracle with it "
         f"(`oracle-ln`, else the oracle), the context's own share, not a target (a fraction, ×, where no "
         f"oracle is above SAC-ln); *vs rsac*: difference in "
         f"the two variants' pooled seed std (each with ≥ 2 seeds), target ≥ −1; *max saturated*: the worst "

@@ -23,5 +23,9 @@ variants:
   # candidate against it too): what LC-SAC gains without its context; seed 0 of LC-SAC, its context dead
   # from step 2000, ends level with the oracle (1467 / 1435)
   SAC-ln: {algo: sac, critic_layer_norm: first, seeds: 2}
+  # the oracle with that critic: the ceiling of the context's own share (`summarize --targets` reads
+  # LC-SAC's gain over SAC-ln up to it); with the plain oracle above SAC-ln by 1638 against 1316 the share
+  # would otherwise be read against a ceiling the LayerNorm critic may move
+  oracle-ln: {algo: sac, env_options: reveal=true, critic_layer_norm: first, seeds: 2}
   rsac: {algo: rsac, seeds: 1}
   SAC-history-3: {algo: sac, history_length: 3, seeds: 1}
