@@ -183,3 +183,61 @@ def test_without_a_gl_backend_rollout_says_so_in_one_line(tiny, tmp_path, capsys
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "no OpenGL backend" in err and "libosmesa6" in err
     assert not (run / "rollout.gif").exists()
+
+
+class _TaskInView:
+    """Two-step episodes whose task is 1, 2, 3, … in turn; obs = [task], reward −|a − task|."""
+
+    def __init__(self):
+        self.task, self.t = 0, 0
+
+    def reset(self):
+        self.task, self.t = self.task + 1, 0
+        return np.array([float(self.task)]), {}
+
+    def step(self, action):
+        self.t += 1
+        return np.array([float(self.task)]), -abs(float(action[0]) - self.task), False, self.t == 2, {}
+
+
+class _ActsOnItsContext:
+    """An agent whose action is its context, which is 0 on the first step and the obs after it."""
+
+    class _History:
+        def reset(self):
+            return np.zeros(1, np.float32)
+
+        def push(self, obs, act, rew):
+            return np.asarray(obs, np.float32)
+
+    def history(self, training):
+        return self._History()
+
+    def act(self, obs, context, deterministic):
+        return np.asarray(context)
+
+
+def test_swapping_contexts_costs_a_policy_what_acting_on_another_task_does():
+    from lcsac.evaluation import context_use
+
+    result = context_use(_ActsOnItsContext(), _TaskInView(), episodes=3)
+    # own pass, tasks 1-3: −task on the first step (c = 0), then exact (c = task): −1, −2, −3
+    assert result["return_mean"] == pytest.approx(-2.0)
+    # swapped, tasks 4-6, acting with pass one's episode i + 1 contexts [0, 2], [0, 3], [0, 1]:
+    # −4 − |2 − 4| = −6, −5 − |3 − 5| = −7, −6 − |1 − 6| = −11
+    assert result["swapped"]["return_mean"] == pytest.approx(-8.0)
+    assert result["swapped"]["return_std"] == pytest.approx(np.std([-6, -7, -11]))
+
+
+def test_eval_swap_contexts_through_the_cli(tiny, tmp_path, capsys):
+    for algo, out in (("lcsac", "run"), ("sac", "sac")):
+        LCSAC(tiny(algo=algo, steps=400, update_start=150, eval_every=10_000)).learn(tmp_path / out, progress=False)
+    assert main(["eval", str(tmp_path / "run"), "--episodes", "3", "--swap-contexts"]) == 0
+    row = json.loads(capsys.readouterr().out)
+    assert main(["eval", str(tmp_path / "run"), "--episodes", "3"]) == 0
+    plain = json.loads(capsys.readouterr().out)
+    assert {k: row[k] for k in plain} == plain  # the first pass is the ordinary evaluation
+    assert set(row["swapped"]) == {"return_mean", "return_std", "success_mean"}
+    assert main(["eval", str(tmp_path / "sac"), "--swap-contexts"]) == 2
+    assert "nothing to swap" in capsys.readouterr().err
+    assert main(["eval", str(tmp_path / "run"), "--episodes", "1", "--swap-contexts"]) == 2

@@ -19,7 +19,7 @@ from lcsac.config import SB3_ALGOS, Config, ConfigError
 from lcsac.config_help import describe_fields
 from lcsac.envs import EnvError, describe
 from lcsac.trainer import LCSAC, TrainingError
-from lcsac.use import export_command, load_for_eval, rollout_command
+from lcsac.use import eval_command, export_command, load_for_eval, rollout_command
 
 
 class _Parser(argparse.ArgumentParser):
@@ -123,6 +123,9 @@ def build_parser() -> argparse.ArgumentParser:
     ev.add_argument("--out", type=Path, default=None,
                     help="also write the result, with the step, env and episodes it came from, to this JSON "
                          "file (e.g. RUN/heldout.json, which scripts/publish_results.sh copies with the run)")
+    ev.add_argument("--swap-contexts", action="store_true",
+                    help="also evaluate as many episodes acting on other episodes' contexts (`swapped` in the "
+                         "JSON): what the policy loses without its own context, i.e. whether it uses it")
     return parser
 
 
@@ -207,19 +210,6 @@ def _prepare_out(out: Path, force: bool, checkpoint_bytes: int) -> None:
         for name in run_files.RUN_FILES:
             path = out / name
             shutil.rmtree(path) if path.is_dir() else path.unlink(missing_ok=True)
-
-
-def _eval(args: argparse.Namespace) -> int:
-    if args.episodes is not None and args.episodes < 1:
-        raise ConfigError(f"--episodes={args.episodes}: must be >= 1")
-    model = load_for_eval(args)
-    episodes = args.episodes or model.config.eval_episodes
-    result = model.evaluate(episodes)
-    print(json.dumps(result))
-    if args.out is not None:
-        where = {"step": model.step, "env": args.env or model.config.env, "episodes": episodes}
-        args.out.write_text(json.dumps({**where, **result}, indent=1) + "\n")
-    return 0
 
 
 def _probe(args: argparse.Namespace) -> int:
@@ -378,8 +368,9 @@ def _envs(args: argparse.Namespace) -> int:
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
-        commands = {"train": _train, "eval": _eval, "probe": _probe, "envs": _envs, "run": _run, "plot": _plot,
-                    "summarize": _summarize, "status": _status, "rollout": rollout_command, "export": export_command}
+        commands = {"train": _train, "eval": eval_command, "probe": _probe, "envs": _envs, "run": _run,
+                    "plot": _plot, "summarize": _summarize, "status": _status, "rollout": rollout_command,
+                    "export": export_command}
         return commands[args.command](args)
     except (ConfigError, EnvError, CheckpointError, lock.LockError) as e:
         print(f"lcsac: error: {e}", file=sys.stderr)

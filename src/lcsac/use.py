@@ -1,4 +1,4 @@
-"""The commands that use a trained agent outside training: `lcsac rollout` and `lcsac export`, and the
+"""The commands that use a trained agent outside training: `lcsac eval`, `rollout` and `export`, and the
 loading shared by every command that evaluates a run (`eval`, `probe`, `rollout`)."""
 
 from __future__ import annotations
@@ -27,6 +27,24 @@ def load_for_eval(args: argparse.Namespace) -> LCSAC:
                               f"{own.action_space.shape}")
         model.eval_env = env
     return model
+
+
+def eval_command(args: argparse.Namespace) -> int:
+    from lcsac.evaluation import context_use
+
+    if args.episodes is not None and args.episodes < 1:
+        raise ConfigError(f"--episodes={args.episodes}: must be >= 1")
+    model = load_for_eval(args)
+    episodes = args.episodes or model.config.eval_episodes
+    if args.swap_contexts:
+        result = context_use(model.agent, model.eval_env, episodes)
+    else:
+        result = model.evaluate(episodes)
+    print(json.dumps(result))
+    if args.out is not None:
+        where = {"step": model.step, "env": args.env or model.config.env, "episodes": episodes}
+        args.out.write_text(json.dumps({**where, **result}, indent=1) + "\n")
+    return 0
 
 
 def rollout_command(args: argparse.Namespace) -> int:
