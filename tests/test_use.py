@@ -186,13 +186,13 @@ def test_without_a_gl_backend_rollout_says_so_in_one_line(tiny, tmp_path, capsys
 
 
 class _TaskInView:
-    """Two-step episodes whose task is 1, 2, 3, … in turn; obs = [task], reward −|a − task|."""
+    """Two-step episodes whose task is 1, 2, 3, … in turn from a seeded reset; obs = [task], reward −|a − task|."""
 
     def __init__(self):
         self.task, self.t = 0, 0
 
-    def reset(self):
-        self.task, self.t = self.task + 1, 0
+    def reset(self, seed=None):
+        self.task, self.t = (0 if seed is not None else self.task) + 1, 0
         return np.array([float(self.task)]), {}
 
     def step(self, action):
@@ -220,13 +220,30 @@ class _ActsOnItsContext:
 def test_swapping_contexts_costs_a_policy_what_acting_on_another_task_does():
     from lcsac.evaluation import context_use
 
-    result = context_use(_ActsOnItsContext(), _TaskInView(), episodes=3)
-    # own pass, tasks 1-3: −task on the first step (c = 0), then exact (c = task): −1, −2, −3
-    assert result["return_mean"] == pytest.approx(-2.0)
-    # swapped, tasks 4-6, acting with pass one's episode i + 1 contexts [0, 2], [0, 3], [0, 1]:
-    # −4 − |2 − 4| = −6, −5 − |3 − 5| = −7, −6 − |1 − 6| = −11
-    assert result["swapped"]["return_mean"] == pytest.approx(-8.0)
-    assert result["swapped"]["return_std"] == pytest.approx(np.std([-6, -7, -11]))
+    result = context_use(_ActsOnItsContext(), _TaskInView(), episodes=3, reset_seed=0)
+    # each pass: the seeded reset draws task 1, the episodes tasks 2-4. Own: −task on the first step
+    # (c = 0), then exact (c = task): −2, −3, −4
+    assert result["return_mean"] == pytest.approx(-3.0)
+    # the same tasks again, acting with pass one's episode i + 1 contexts [0, 3], [0, 4], [0, 2]:
+    # −2 − |3 − 2| = −3, −3 − |4 − 3| = −4, −4 − |2 − 4| = −6
+    assert result["swapped"]["return_mean"] == pytest.approx(-13 / 3)
+    assert result["swapped"]["return_std"] == pytest.approx(np.std([-3, -4, -6]))
+    assert result["swap_loss_mean"] == pytest.approx(4 / 3)  # paired: losses 1, 1, 2
+    assert result["swap_loss_se"] == pytest.approx(np.std([1, 1, 2], ddof=1) / np.sqrt(3))
+
+
+def test_a_policy_that_ignores_its_context_loses_exactly_nothing(tiny):
+    """Both passes replay the same episodes (the dynamics redrawn within them too), so the loss is paired."""
+    from lcsac.evaluation import context_use, make_eval_env
+
+    model = LCSAC(tiny(algo="lcsac", env="lcsac/PointDynamics-v0?every=7"))
+    agent, env = model.agent, make_eval_env(model.config)
+    blind = type("Blind", (), {"history": agent.history,
+                               "act": lambda self, obs, context, deterministic: agent.act(obs, 0 * context, True)})()
+    result = context_use(blind, env, episodes=4, reset_seed=5)
+    assert result["swap_loss_mean"] == 0.0 and result["swapped"]["return_mean"] == result["return_mean"]
+    seeing = context_use(agent, env, episodes=4, reset_seed=5)  # the untrained actor does read c
+    assert seeing["return_mean"] != result["return_mean"] and seeing["swap_loss_mean"] != 0.0
 
 
 def test_eval_swap_contexts_through_the_cli(tiny, tmp_path, capsys):
@@ -238,6 +255,7 @@ def test_eval_swap_contexts_through_the_cli(tiny, tmp_path, capsys):
     plain = json.loads(capsys.readouterr().out)
     assert {k: row[k] for k in plain} == plain  # the first pass is the ordinary evaluation
     assert set(row["swapped"]) == {"return_mean", "return_std", "success_mean"}
+    assert row["swap_loss_mean"] == pytest.approx(row["return_mean"] - row["swapped"]["return_mean"])
     assert main(["eval", str(tmp_path / "sac"), "--swap-contexts"]) == 2
     assert "nothing to swap" in capsys.readouterr().err
     assert main(["eval", str(tmp_path / "run"), "--episodes", "1", "--swap-contexts"]) == 2

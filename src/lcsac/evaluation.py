@@ -16,6 +16,12 @@ from lcsac.context import ContextHistory
 from lcsac.encoder import ContextEncoder
 from lcsac.probe import probe_r2
 
+EVAL_RESET_OFFSET = 1_000_003  # an evaluation env's first reset seed is the run's seed plus this
+
+
+def eval_reset_seed(config: Config) -> int:
+    return config.seed + EVAL_RESET_OFFSET
+
 
 def make_eval_env(config: Config, env_id: str | None = None) -> gym.Env:
     """A run's evaluation environment: an object of its own on its own seeded streams (reset seed
@@ -23,7 +29,7 @@ def make_eval_env(config: Config, env_id: str | None = None) -> gym.Env:
     (another id with the same spaces), else on the run's env."""
     env = envs.make_for_run(env_id or config.env, config.max_episode_steps, config.history_length)
     env.action_space.seed(config.seed + 1)
-    env.reset(seed=config.seed + 1_000_003)
+    env.reset(seed=eval_reset_seed(config))
     return env
 
 
@@ -50,13 +56,21 @@ class ContextSamples:
         return None if r2 is None else round(r2, 4)
 
 
+@dataclass
+class EpisodeRecord:
+    """What `evaluate` can keep of each episode: the contexts computed step by step, and the return."""
+
+    contexts: list[list[np.ndarray]] = field(default_factory=list)
+    returns: list[float] = field(default_factory=list)
+
+
 def evaluate(agent: Agent, env: gym.Env, episodes: int, samples: ContextSamples | None = None,
-             record: list[list[np.ndarray]] | None = None, act_with: list[list[np.ndarray]] | None = None
+             record: EpisodeRecord | None = None, act_with: list[list[np.ndarray]] | None = None
              ) -> dict[str, float | None]:
     """Mean and std of the episode return over `episodes`; `success_mean` is None if the env has none,
     `probe_r2` is None without a context or a hidden task. `samples` (optional) receives the contexts.
-    `record` (optional) receives each episode's contexts step by step; with `act_with` (such a list)
-    episode i acts with `act_with[i]`'s contexts instead of its own (its last one past its end).
+    `record` (optional) keeps each episode's contexts and return; with `act_with` (a list like
+    `record.contexts`) episode i acts with `act_with[i]`'s contexts instead of its own (the last past its end).
 
     `agent` needs only `history(training)` and `act(obs, context, deterministic)` (the SB3 baselines
     pass an adapter with no context)."""
@@ -94,7 +108,8 @@ def evaluate(agent: Agent, env: gym.Env, episodes: int, samples: ContextSamples 
             obs, done, t = next_obs, terminated or truncated, t + 1
         returns.append(total)
         if record is not None:
-            record.append(own)
+            record.contexts.append(own)
+            record.returns.append(total)
         if success is not None:
             successes.append(success)
     r2 = probe_r2(*samples.arrays()) if samples.contexts and context.size else None
@@ -103,19 +118,23 @@ def evaluate(agent: Agent, env: gym.Env, episodes: int, samples: ContextSamples 
             "probe_r2": None if r2 is None else round(r2, 4)}
 
 
-def context_use(agent: Agent, env: gym.Env, episodes: int) -> dict:
-    """Whether the policy acts on its context (`lcsac eval --swap-contexts`): the evaluation over `episodes`,
-    then as many more in which each episode acts, step by step, with the contexts that another episode of
-    the first pass computed (another hidden task, in general) instead of its own. A policy that ignores its
-    context, or whose context is dead, loses nothing; one that acts on a context carrying the task loses
-    what acting on the wrong task costs. The probe says whether the context carries the task; this, whether
-    the policy uses it."""
+def context_use(agent: Agent, env: gym.Env, episodes: int, reset_seed: int) -> dict:
+    """Whether the policy acts on its context (`lcsac eval --swap-contexts`): `episodes` evaluated as
+    usual, then the same episodes again (the env reset with `reset_seed` before each pass, so the same
+    tasks in the same order) with each acting, step by step, on the contexts that the next episode of the
+    first pass computed (another hidden task, in general) instead of its own. The loss is paired episode
+    by episode: a policy that ignores its context, or whose context is dead, loses exactly nothing; one that
+    acts on a context carrying the task loses what acting on the wrong task costs. The probe says whether
+    the context carries the task; this, whether the policy uses it."""
     if agent.history(training=False) is None:
         raise ConfigError("--swap-contexts: this run acts without a context (SAC): there is nothing to swap")
     if episodes < 2:
         raise ConfigError(f"--episodes={episodes}: swapping contexts between episodes needs at least 2")
-    record: list[list[np.ndarray]] = []
-    own = evaluate(agent, env, episodes, record=record)
-    swapped = evaluate(agent, env, episodes, act_with=record[1:] + record[:1])  # episode i: i + 1's contexts
-    return {**own, "swapped": {k: swapped[k] for k in ("return_mean", "return_std", "success_mean")}}
-
+    own, swapped = EpisodeRecord(), EpisodeRecord()
+    env.reset(seed=reset_seed)
+    result = evaluate(agent, env, episodes, record=own)
+    env.reset(seed=reset_seed)
+    other = evaluate(agent, env, episodes, record=swapped, act_with=own.contexts[1:] + own.contexts[:1])
+    loss = np.array(own.returns) - np.array(swapped.returns)
+    return {**result, "swapped": {k: other[k] for k in ("return_mean", "return_std", "success_mean")},
+            "swap_loss_mean": float(loss.mean()), "swap_loss_se": float(loss.std(ddof=1) / np.sqrt(len(loss)))}

@@ -30,14 +30,14 @@ def load_for_eval(args: argparse.Namespace) -> LCSAC:
 
 
 def eval_command(args: argparse.Namespace) -> int:
-    from lcsac.evaluation import context_use
+    from lcsac.evaluation import context_use, eval_reset_seed
 
     if args.episodes is not None and args.episodes < 1:
         raise ConfigError(f"--episodes={args.episodes}: must be >= 1")
     model = load_for_eval(args)
     episodes = args.episodes or model.config.eval_episodes
     if args.swap_contexts:
-        result = context_use(model.agent, model.eval_env, episodes)
+        result = context_use(model.agent, model.eval_env, episodes, eval_reset_seed(model.config))
     else:
         result = model.evaluate(episodes)
     print(json.dumps(result))
