@@ -1,0 +1,12 @@
+# The hidden-task suite (issue 18), its control: plain MuJoCo, where nothing is hidden. The paper's
+# Fig. 5 claim is that the context costs nothing there (target: LC-SAC >= 0.9 x SAC).
+name: suite_mujoco_plain
+steps: 200000
+eval_every: 10000
+seeds: 3
+base: {eval_episodes: 10, checkpoint_every: 25000}
+envs: [HalfCheetah-v5, Hopper-v5]
+variants:
+  SAC: {algo: sac}
+  LC-SAC: {algo: lcsac}
+scale: 1.0
