@@ -30,6 +30,8 @@ def load_for_eval(args: argparse.Namespace) -> LCSAC:
 
 
 def eval_command(args: argparse.Namespace) -> int:
+    """`lcsac eval`: the final checkpoint's evaluation as one JSON line (with `--swap-contexts`, also the
+    same episodes acting on other episodes' contexts), kept in `--out` with where it came from."""
     from lcsac.evaluation import context_use, eval_reset_seed
 
     if args.episodes is not None and args.episodes < 1:
