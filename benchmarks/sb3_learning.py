@@ -16,10 +16,18 @@ import time
 import gymnasium as gym
 import torch
 
-# lcsac's SAC defaults (`lcsac.config.PAPER`) in SB3's names
-LCSAC_SETTINGS = dict(learning_rate=3e-4, buffer_size=1_000_000, learning_starts=2000, batch_size=128, tau=0.005,
-                      gamma=0.99, train_freq=50, gradient_steps=50, ent_coef=0.2,
-                      policy_kwargs=dict(net_arch=[256, 256]))
+
+def lcsac_settings() -> dict:
+    """lcsac's SAC defaults (`lcsac.Config`, read there so that they cannot drift apart) in SB3's names."""
+    from lcsac import Config
+
+    cfg = Config(algo="sac")
+    if cfg.autotune_alpha:
+        raise SystemExit("lcsac's default alpha is tuned now: set ent_coef='auto_<alpha>' here to match")
+    return dict(learning_rate=cfg.lr, buffer_size=cfg.buffer_size, learning_starts=cfg.update_start,
+                batch_size=cfg.batch_size, tau=cfg.tau, gamma=cfg.gamma, train_freq=cfg.rl_update_every,
+                gradient_steps=cfg.burst(cfg.rl_update_every, cfg.rl_updates_per_step), ent_coef=cfg.alpha,
+                policy_kwargs=dict(net_arch=list(cfg.hidden_sizes)))
 
 
 def main() -> None:
@@ -35,7 +43,7 @@ def main() -> None:
     from stable_baselines3.common.monitor import Monitor
 
     torch.set_num_threads(1)
-    settings = {} if args.defaults else LCSAC_SETTINGS
+    settings = {} if args.defaults else lcsac_settings()
     model = SAC("MlpPolicy", gym.make(args.env), seed=args.seed, device="cpu", **settings)
     evaluation = Monitor(gym.make(args.env))
     evaluation.reset(seed=args.seed + 1)
