@@ -18,3 +18,6 @@ variants:
   SAC-ln: {algo: sac, critic_layer_norm: "true", seeds: 1}
   # LC-SAC without the LayerNorm critic: does the critic keep LC-SAC from learning to run here? (seed 0)
   LC-SAC-no-ln: {algo: lcsac, critic_layer_norm: "false", seeds: 1}
+  # screen 10's hinge on the tanh's input (the gear row's LC-SAC-presquash-1): the defaults' seed 1 ends with
+  # `saturated` 0.60 (the suite's limit 0.5); before the hinge can be a default it must hold this row's return
+  LC-SAC-presquash-1: {algo: lcsac, beta_presquash: 1.0, seeds: 2}
