@@ -21,7 +21,7 @@ def test_every_experiment_file_expands_to_the_runs_it_names():
                 "fig8_buffer_size": 2 * 5, "fig9_context_update_every": 3 * 5, "fig10_beta_critic": 3 * 5,
                 "fig11_dim_window": 4 * 5, "nonstationary": 4 * 2 * 5, "pointgoal": 9 * 5 + 2 + 3,
                 "metaworld_hidden_goal": 2 * 3 * 3, "suite/point": 2 * (5 * 5 + 2 + 3 + 3 + 2),
-                "suite/reach_fixed": 6 * 3 + 1 + 2, "suite/cheetah_vel": 5 * 3 + 1 + 1 + 1,
+                "suite/reach_fixed": 6 * 3 + 1 + 2, "suite/cheetah_vel": 5 * 3 + 1 + 1 + 1 + 2,
                 "suite/cheetah_dynamics": 3 * 3 + 2 + 2 + 2 + 1 + 1, "suite/mujoco_plain": 2 * 2 * 3,
                 "screens/suite_levers": 2 * 9 * 2, "screens/state_decoding": 3 * 2 * 2, "screens/rsac_design": 3,
                 "screens/cost_levers": 3 * 2 * 2, "screens/critic_norm_reach": 3 * 2, "screens/critic_norm_vel": 5,
@@ -174,6 +174,9 @@ def test_plot_draws_the_mean_and_half_std_band_and_the_table_is_right(tmp_path):
     assert np.isclose(band[:, 1].min(), 1 - 0.5 * np.std([0, 1, 2]))
     rows = {r["variant"]: r for r in plotting.summary_rows(curves, threshold=2.5)}
     assert rows["A"]["final_mean"] == 3 and rows["A"]["auc"] == pytest.approx(2.0)
+    # second half (steps >= 100): seed k's mean of k + 1 and k + 2 is k + 1.5, 2.5 over seeds; B's is -k
+    assert rows["A"]["late_mean"] == pytest.approx(2.5) and rows["A"]["late_std"] == pytest.approx(np.std([0, 1, 2]))
+    assert rows["B"]["late_mean"] == pytest.approx(-1.0) and rows["B"]["late_std"] == pytest.approx(np.std([0, 1, 2]))
     assert rows["A"]["steps_to_threshold"] == 200 and rows["B"]["steps_to_threshold"] is None
     assert rows["B"]["final_mean"] == pytest.approx(-1.0) and rows["B"]["seeds"] == 3
 
@@ -182,9 +185,9 @@ def test_plot_and_summarize_commands_write_their_files(tmp_path, capsys):
     synthetic(tmp_path)
     assert main(["plot", str(tmp_path), "--out", str(tmp_path / "fig.png")]) == 0
     assert (tmp_path / "fig.png").stat().st_size > 0 and (tmp_path / "fig.svg").exists()
-    assert "| lcsac_PointGoal-v0 | A | 3 | 200 | 3.000 ± 0.816 | 2.000 | - |" in capsys.readouterr().out
+    assert "| lcsac_PointGoal-v0 | A | 3 | 200 | 3.000 ± 0.816 | 2.500 ± 0.816 | 2.000 | - |" in capsys.readouterr().out
     assert main(["summarize", str(tmp_path), "--threshold", "2.5"]) == 0
-    assert "| A | 3 | 200 | 3.000 ± 0.816 | 2.000 | 200 |" in (tmp_path / "summary.md").read_text()
+    assert "| A | 3 | 200 | 3.000 ± 0.816 | 2.500 ± 0.816 | 2.000 | 200 |" in (tmp_path / "summary.md").read_text()
     rows = list(csv.DictReader((tmp_path / "summary.csv").open()))
     assert {r["variant"] for r in rows} == {"A", "B"} and (tmp_path / "summary.png").exists()
     assert main(["plot", str(tmp_path / "empty")]) == 2

@@ -346,6 +346,8 @@ def _summarize(args: argparse.Namespace) -> int:
     figures.save(fig, args.results / "summary.png")
     (args.results / "summary.md").write_text(f"# {args.results.name}: {args.metric}\n\n{table}\n\n"
                                              "![curves](summary.png)\n\nMean over seeds with a band of ±½ std; "
+                                             "the second-half mean is each seed's mean over its evaluations\n"
+                                             "from half the last step on (steadier than one), then over seeds; "
                                              "AUC is the area under the mean curve divided by its step range.\n")
     with (args.results / "summary.csv").open("w", newline="") as f:
         writer = csv.DictWriter(f, fieldnames=list(rows[0]))

@@ -2,7 +2,8 @@
 
 A results directory holds run directories at `<env>/<variant>/seed<k>/eval.csv` (what `lcsac run`
 writes). Each curve is the mean over seeds with a shaded band of ±½ std (the paper's convention),
-x = env steps, on the steps every seed has reached.
+x = env steps, on the steps every seed has reached. Where one evaluation is noisy, read the second-half
+mean (each seed's mean over its evaluations from half the last step on) beside the final step's.
 """
 
 from __future__ import annotations
@@ -28,6 +29,7 @@ class Curve:
     seeds: int
     final_probe: list[float] = field(default_factory=list)  # each seed's last probe_r2 (where reported)
     wall_s: list[float] = field(default_factory=list)  # each seed's wall time at its last evaluation
+    values: np.ndarray | None = None  # [seeds, steps]: each seed's curve, from which mean and std come
 
 
 def read_eval(path: Path, column: str) -> tuple[np.ndarray, np.ndarray]:
@@ -76,12 +78,13 @@ def collect(results: Path, metric: str = "return") -> dict[str, dict[str, Curve]
         table = np.array([[dict(zip(s.tolist(), v.tolist(), strict=True))[step] for step in common]
                           for s, v in seeds])
         curves.setdefault(env, {})[variant] = Curve(np.array(common), table.mean(0), table.std(0), len(seeds),
-                                                    *extras[(env, variant)])
+                                                    *extras[(env, variant)], values=table)
     return curves
 
 
 def summary_rows(curves: dict[str, dict[str, Curve]], threshold: float | None = None) -> list[dict]:
-    """Per env and variant: final mean ± std, area under the curve (as the mean over the x range), the
+    """Per env and variant: final mean ± std, the second-half mean ± std (each seed's mean over the
+    evaluations from half the last step on, then over seeds), area under the curve (as the mean over the x range), the
     first step where the mean reaches `threshold`, the largest fall of the mean between two consecutive
     evaluations after the first fifth of the steps (a collapse), the final probe_r2 (mean ± std over seeds)
     and the mean wall time of a run."""
@@ -93,8 +96,11 @@ def summary_rows(curves: dict[str, dict[str, Curve]], threshold: float | None = 
             reached = np.flatnonzero(c.mean >= threshold) if threshold is not None else []
             late = c.steps[1:] > c.steps[0] + span / 5
             falls = (c.mean[:-1] - c.mean[1:])[late]
+            values = c.values if c.values is not None else c.mean[None]
+            second_half = values[:, c.steps >= c.steps[-1] / 2].mean(1)
             rows.append({"env": env, "variant": variant, "seeds": c.seeds, "final_step": int(c.steps[-1]),
-                         "final_mean": float(c.mean[-1]), "final_std": float(c.std[-1]), "auc": auc,
+                         "final_mean": float(c.mean[-1]), "final_std": float(c.std[-1]),
+                         "late_mean": float(second_half.mean()), "late_std": float(second_half.std()), "auc": auc,
                          "steps_to_threshold": int(c.steps[reached[0]]) if len(reached) else None,
                          "worst_drop": float(max(falls.max(), 0.0)) if len(falls) else None,
                          "probe_r2": float(np.mean(c.final_probe)) if c.final_probe else None,
@@ -104,15 +110,15 @@ def summary_rows(curves: dict[str, dict[str, Curve]], threshold: float | None = 
 
 
 def format_table(rows: list[dict]) -> str:
-    lines = ["| env | variant | seeds | final step | final mean ± std | AUC | steps to threshold | worst drop "
-             "| final probe_r2 | wall s/run |", "|---|---|---|---|---|---|---|---|---|---|"]
+    lines = ["| env | variant | seeds | final step | final mean ± std | second-half mean ± std | AUC "
+             "| steps to threshold | worst drop | final probe_r2 | wall s/run |", "|---" * 11 + "|"]
     for r in rows:
         reached = "-" if r["steps_to_threshold"] is None else f"{r['steps_to_threshold']:,}"
         drop = "-" if r.get("worst_drop") is None else f"{r['worst_drop']:.2f}"
         probe = "-" if r.get("probe_r2") is None else f"{r['probe_r2']:.2f} ± {r['probe_r2_std']:.2f}"
         wall = "-" if r.get("wall_s") is None else f"{r['wall_s']:.0f}"
         lines.append(f"| {r['env']} | {r['variant']} | {r['seeds']} | {r['final_step']:,} "
-                     f"| {r['final_mean']:.3f} ± {r['final_std']:.3f} "
+                     f"| {r['final_mean']:.3f} ± {r['final_std']:.3f} | {r['late_mean']:.3f} ± {r['late_std']:.3f} "
                      f"| {r['auc']:.3f} | {reached} | {drop} | {probe} | {wall} |")
     return "\n".join(lines)
 
