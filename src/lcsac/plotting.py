@@ -24,12 +24,21 @@ METRICS = {"return": "return_mean", "success": "success_mean"}
 @dataclass
 class Curve:
     steps: np.ndarray
-    mean: np.ndarray
-    std: np.ndarray
-    seeds: int
+    values: np.ndarray  # [seeds, steps]: each seed's curve; mean, std and seeds come from it
     final_probe: list[float] = field(default_factory=list)  # each seed's last probe_r2 (where reported)
     wall_s: list[float] = field(default_factory=list)  # each seed's wall time at its last evaluation
-    values: np.ndarray | None = None  # [seeds, steps]: each seed's curve, from which mean and std come
+
+    @property
+    def mean(self) -> np.ndarray:
+        return self.values.mean(0)
+
+    @property
+    def std(self) -> np.ndarray:
+        return self.values.std(0)
+
+    @property
+    def seeds(self) -> int:
+        return len(self.values)
 
 
 def read_eval(path: Path, column: str) -> tuple[np.ndarray, np.ndarray]:
@@ -77,8 +86,7 @@ def collect(results: Path, metric: str = "return") -> dict[str, dict[str, Curve]
         common = sorted(set.intersection(*(set(s.tolist()) for s, _ in seeds)))
         table = np.array([[dict(zip(s.tolist(), v.tolist(), strict=True))[step] for step in common]
                           for s, v in seeds])
-        curves.setdefault(env, {})[variant] = Curve(np.array(common), table.mean(0), table.std(0), len(seeds),
-                                                    *extras[(env, variant)], values=table)
+        curves.setdefault(env, {})[variant] = Curve(np.array(common), table, *extras[(env, variant)])
     return curves
 
 
@@ -96,8 +104,7 @@ def summary_rows(curves: dict[str, dict[str, Curve]], threshold: float | None = 
             reached = np.flatnonzero(c.mean >= threshold) if threshold is not None else []
             late = c.steps[1:] > c.steps[0] + span / 5
             falls = (c.mean[:-1] - c.mean[1:])[late]
-            values = c.values if c.values is not None else c.mean[None]
-            second_half = values[:, c.steps >= c.steps[-1] / 2].mean(1)
+            second_half = c.values[:, c.steps >= c.steps[-1] / 2].mean(1)
             rows.append({"env": env, "variant": variant, "seeds": c.seeds, "final_step": int(c.steps[-1]),
                          "final_mean": float(c.mean[-1]), "final_std": float(c.std[-1]),
                          "late_mean": float(second_half.mean()), "late_std": float(second_half.std()), "auc": auc,
