@@ -20,7 +20,7 @@ variants:
   LC-SAC-before: {algo: lcsac, beta_state: 0.0, state_targets: raw, critic_layer_norm: "false"}
   SAC-history-3: {algo: sac, history_length: 3}
   SAC: {algo: sac}
-  rsac: {algo: rsac}
+  rsac: {algo: rsac, context_squash: tanh}   # what the published runs ran with (auto is none for rsac now)
   oracle: {algo: sac, env_options: reveal=true}
   LC-SAC-paper-frozen-encoder: {algo: lcsac, preset: paper, freeze_encoder: true}
   LC-SAC-paper: {algo: lcsac, preset: paper, seeds: 3}   # 28 min a run on one core

@@ -59,6 +59,27 @@ def test_a_run_resumes_where_auto_resolves_as_it_ran_and_is_stopped_where_not():
     assert Config.from_dict({"algo": "lcsac"}, saved=True).critic_norm == "none"
 
 
+def test_context_squash_auto_is_tanh_but_none_for_rsac_and_old_rsac_runs_keep_their_tanh():
+    from lcsac.trainer import config_changes
+
+    assert [Config.from_dict({"algo": a}).squash for a in ("lcsac", "sac", "rsac")] == ["tanh", "tanh", "none"]
+    assert Config.from_dict({"algo": "rsac", "context_squash": "tanh"}).squash == "tanh"  # explicit wins
+    assert Config.from_dict({"algo": "rsac"}).saved_dict()["context_squash"] == "none"  # saved resolved
+    assert Config.from_dict({"preset": "paper"}).squash == "none"
+    # an rsac run saved with the tanh head (before auto) resumes only where tanh is asked for
+    old_rsac = Config.from_dict({**Config.from_dict({"algo": "rsac"}).saved_dict(), "context_squash": "tanh"},
+                                saved=True)
+    assert config_changes(old_rsac, Config.from_dict({"algo": "rsac"})) == {"context_squash": ("tanh", "auto")}
+    assert config_changes(old_rsac, Config.from_dict({"algo": "rsac", "context_squash": "tanh"})) == {}
+    # an LC-SAC or SAC run saved with tanh is today's auto
+    for algo in ("lcsac", "sac"):
+        saved = Config.from_dict({**Config.from_dict({"algo": algo}).saved_dict(), "context_squash": "tanh"},
+                                saved=True)
+        assert config_changes(saved, Config.from_dict({"algo": algo})) == {}
+    with pytest.raises(ConfigError, match="beta_presquash"):  # the hinge needs the tanh, auto's included
+        Config.from_dict({"algo": "rsac", "beta_presquash": 1.0})
+
+
 def test_a_run_saves_auto_resolved_and_an_unresolved_saved_auto_keeps_what_it_meant():
     assert Config().critic_layer_norm == "auto" and Config().saved_dict()["critic_layer_norm"] == "first"
     assert Config.from_dict({"critic_layer_norm": "true"}).saved_dict()["critic_layer_norm"] == "true"
@@ -107,8 +128,9 @@ def test_valid_configs_round_trip_through_yaml(tmp_path_factory, values):
     path = tmp_path_factory.mktemp("cfg") / "config.yaml"
     config.to_yaml(path)
     # a run's config.yaml holds auto resolved; read back as saved it is the same run
-    resolved = config.saved_dict()["critic_layer_norm"]
-    assert Config.from_yaml(path, saved=True) == config.replace(critic_layer_norm=resolved)
+    saved = config.saved_dict()
+    assert Config.from_yaml(path, saved=True) == config.replace(critic_layer_norm=saved["critic_layer_norm"],
+                                                                 context_squash=saved["context_squash"])
 
 
 @settings(max_examples=60, deadline=None)

@@ -48,7 +48,7 @@ class Agent:
         self.rl_buffer: RLBuffer | None = None
         if cfg.recurrent:
             self.rsac = RecurrentSAC(self.sac, transition_dim, cfg.context_dim, cfg.encoder_hidden,
-                                     squash=cfg.context_squash == "tanh",
+                                     squash=cfg.squash == "tanh",
                                      separate_critics=cfg.critic_encoder == "separate", lr=cfg.lr).to(self.device)
         else:
             fused = cfg.sac_update == "fused"
@@ -62,7 +62,7 @@ class Agent:
         if cfg.uses_context:
             self.encoder = ContextEncoder(transition_dim, cfg.context_dim, cfg.encoder_hidden,
                                           probabilistic=cfg.context_type == "probabilistic",
-                                          squash=cfg.context_squash == "tanh",
+                                          squash=cfg.squash == "tanh",
                                           normalize=cfg.encoder_input_norm).to(self.device)
             objective = objectives.build(cfg, self.obs_dim, self.act_dim).to(self.device)
             self.objective = objective

@@ -230,7 +230,7 @@ def _probe(args: argparse.Namespace) -> int:
     if args.floor:  # a frozen random encoder of the run's encoder shape, fixed by the run's seed
         torch.manual_seed(cfg.seed + 7)
         samples.floor = ContextEncoder(agent.obs_dim + agent.act_dim + 1, cfg.context_dim, cfg.encoder_hidden,
-                                       squash=cfg.context_squash == "tanh").to(agent.device)
+                                       squash=cfg.squash == "tanh").to(agent.device)
     result = model.evaluate(args.episodes, samples)
     if not samples.tasks:
         raise ConfigError(f"{env_id}: reports no info['hidden_task'], so there is nothing to probe")

@@ -53,7 +53,7 @@ LEGACY = {"beta_state": 0.0, "state_var_floor": 0.0, "state_targets": "raw", "cr
 ENCODER_LEGACY = ("beta_state", "state_var_floor", "state_targets")  # the LEGACY fields only LC-SAC's encoder reads
 # Fields compared by what they resolve to (a property), not by their value: critic_layer_norm=auto is false for sac.
 # A run saves them resolved (`Config.saved_dict`), so that a run keeps what it ran with when auto's meaning changes.
-RESOLVED = {"critic_layer_norm": "critic_norm"}
+RESOLVED = {"critic_layer_norm": "critic_norm", "context_squash": "squash"}
 # What auto meant for a run that saved it unresolved (before runs saved RESOLVED fields resolved): algo -> value.
 SAVED_AUTO = {"critic_layer_norm": {"lcsac": "true"}}
 # critic_layer_norm's values where the network's spelling (`sac.LAYER_NORM_CHOICES`) differs; first, last: the same
@@ -101,8 +101,9 @@ class Config:
                              choices=("deterministic", "probabilistic"))
     context_mode: str = _opt("window", "window: last l transitions, fresh LSTM state; episode: LSTM "
                              "state carried from the episode start", choices=("window", "episode"))
-    context_squash: str = _opt("tanh", "tanh bounds mu to [-1, 1] (an lcsac addition: unbounded contexts "
-                               "make SAC diverge); none is the paper's linear head", choices=("tanh", "none"))
+    context_squash: str = _opt("auto", "tanh bounds mu to [-1, 1] (an lcsac addition: unbounded contexts "
+                               "make SAC diverge); none is the paper's linear head; auto: tanh, but none for "
+                               "rsac (as Ni et al. feed the LSTM's output on)", choices=("auto", "tanh", "none"))
     window: int = _opt(20, "l: transitions per context window", low=1)
     positive: str = _opt("sar", "what the context predicts: next (s, a, r) or next s alone",
                          choices=("sar", "s"))
@@ -213,7 +214,7 @@ class Config:
             if self.encoder_input_norm and not self.uses_context:
                 errors.append(f"encoder_input_norm=True: only LC-SAC's encoder (algo=lcsac) has input statistics; "
                               f"algo={self.algo}")
-            if self.beta_presquash > 0 and self.context_squash != "tanh":
+            if self.beta_presquash > 0 and self.squash != "tanh":
                 errors.append(f"beta_presquash={self.beta_presquash}: the penalty is on the squash's input; "
                               "it needs context_squash=tanh")
             if self.beta_kl > 0 and self.context_type != "probabilistic":
@@ -234,6 +235,14 @@ class Config:
         if setting == "auto":
             setting = "first" if self.uses_context else "false"
         return CRITIC_NORM_OF.get(setting, setting)
+
+    @property
+    def squash(self) -> str:
+        """What bounds the context: tanh or none (`context_squash`, auto resolved: none for rsac, whose
+        tanh head died on cheetah-vel, as the SAC losses alone drove it to ±1; tanh for the rest)."""
+        if self.context_squash == "auto":
+            return "none" if self.recurrent else "tanh"
+        return self.context_squash
 
     @property
     def recurrent(self) -> bool:
@@ -280,7 +289,7 @@ class Config:
     def saved_dict(self) -> dict[str, Any]:
         """`to_dict` with every RESOLVED field as it resolved (auto written out): what a run saves."""
         setting = {norm: value for value, norm in CRITIC_NORM_OF.items()}.get(self.critic_norm, self.critic_norm)
-        return {**self.to_dict(), "critic_layer_norm": setting}
+        return {**self.to_dict(), "critic_layer_norm": setting, "context_squash": self.squash}
 
     def to_yaml(self, path: str | Path) -> None:
         """A run's config.yaml: `saved_dict`, read back with `from_yaml(path, saved=True)`."""

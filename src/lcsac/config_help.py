@@ -45,7 +45,8 @@ DEPARTURES: dict[str, str] = {
                                 "-10.5 +- 2.2 at 20k (screen 2)",
     "refresh_contexts": "contexts as stored at collection time: -18.6 +- 0.4 at 20k; refreshed -11.7 +- 1.6 "
                         "(screen 3)",
-    "context_squash": "unbounded contexts make SAC diverge on PointGoal (|c| ~ 16 after one burst)",
+    "context_squash": "unbounded contexts make SAC diverge on PointGoal (|c| ~ 16 after one burst); auto is none "
+                      "for rsac: its tanh head died on cheetah-vel (saturated 1.0 by 9k steps, seed 1)",
     "critic_layer_norm": "auto: after the first hidden layer for LC-SAC, whose critic is steep in c (reach-fixed, "
                          "150k, 2 seeds: success 1.00, 0.80; without any the mean squared TD error is 78.6 at 50k "
                          "and LC-SAC collapses); after every layer (the default until screen 9) cheetah-vel never "
