@@ -42,6 +42,16 @@ def suite(tmp_path: Path) -> Path:
     return root
 
 
+def test_a_variant_stopped_short_of_sacs_final_step_is_left_out_not_compared_at_its_own(suite: Path, capsys):
+    for seed in (0, 1):  # rsac stopped at 6000 (-45 and -30 there): that must not stand as its final
+        d = suite / "E" / "rsac" / f"seed{seed}"
+        lines = (d / "eval.csv").read_text().splitlines()
+        (d / "eval.csv").write_text("\n".join(lines[:8]) + "\n")
+    rows = {r["variant"]: r for r in targets.rows([suite])}
+    assert set(rows) == {"LC-SAC"} and rows["LC-SAC"]["vs_rsac_sd"] is None
+    assert "has not reached step 10000" in capsys.readouterr().err
+
+
 def test_gap_rsac_saturation_and_collapse_by_hand(suite: Path):
     rows = {r["variant"]: r for r in targets.rows([suite])}
     assert set(rows) == {"LC-SAC", "rsac"}

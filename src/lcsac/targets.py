@@ -46,11 +46,12 @@ def gather(dirs: list[Path]) -> dict[str, dict[str, list[Path]]]:
     return found
 
 
-def finals(runs: list[Path], column: str) -> tuple[np.ndarray, list[Path]]:
-    """Each seed's value at the last evaluation step of the variant's furthest seed; seeds short of it (still
-    running, or stopped) are left out, and said so on stderr."""
+def finals(runs: list[Path], column: str, step: int | None = None) -> tuple[np.ndarray, list[Path]]:
+    """Each seed's value at `step` (by default the last evaluation step of the variant's furthest seed);
+    seeds short of it (still running, or stopped) are left out, and said so on stderr."""
     curves = [(run, *read_eval(run / run_files.EVAL, column)) for run in runs]
-    step = max((int(steps[-1]) for _, steps, _ in curves if len(steps)), default=0)
+    if step is None:
+        step = max((int(steps[-1]) for _, steps, _ in curves if len(steps)), default=0)
     short = [run for run, steps, _ in curves if not np.any(steps == step)]
     for run in short:
         print(f"lcsac: leaving out {run}: it has not reached step {step}", file=sys.stderr)
@@ -120,17 +121,19 @@ def rows(dirs: list[Path], metric: str = "return") -> list[dict]:
     for env, variants in gather(dirs).items():
         if SAC not in variants:
             continue
-        sac = finals(variants[SAC], column)[0]
-        oracle = finals(variants[ORACLE], column)[0] if ORACLE in variants else None
-        rsac = finals(variants[RSAC], column)[0] if RSAC in variants else None
-        sac_ln = float(finals(variants[SAC_LN], column)[0].mean()) if SAC_LN in variants else None
-        oracle_ln = (float(finals(variants[ORACLE_LN], column)[0].mean()) if ORACLE_LN in variants
+        sac, sac_runs = finals(variants[SAC], column)
+        # every variant is read at SAC's final step: one stopped short is left out, never compared at its own
+        step = int(read_eval(sac_runs[0] / run_files.EVAL, column)[0][-1]) if sac_runs else 0
+        oracle = finals(variants[ORACLE], column, step)[0] if ORACLE in variants else None
+        rsac = finals(variants[RSAC], column, step)[0] if RSAC in variants else None
+        sac_ln = float(finals(variants[SAC_LN], column, step)[0].mean()) if SAC_LN in variants else None
+        oracle_ln = (float(finals(variants[ORACLE_LN], column, step)[0].mean()) if ORACLE_LN in variants
                      else None if oracle is None else float(oracle.mean()))  # else the oracle, read above
         gap = float(oracle.mean() - sac.mean()) if oracle is not None else None
         for variant, runs in variants.items():
             if variant in (SAC, ORACLE, ORACLE_LN):
                 continue
-            x, runs = finals(runs, column)
+            x, runs = finals(runs, column, step)
             if not len(x):
                 continue
             row = {"env": env, "variant": variant, "seeds": len(x), "final_mean": float(x.mean()),
@@ -245,7 +248,7 @@ def write(results: Path, references: list[Path], metric: str = "return") -> str:
     refs = "".join(f" `{r}`" for r in references)
     (results / "targets.md").write_text(
         f"# {results.name}: the suite's targets ({metric})\n\n{text}\n\n![targets](targets.png)\n\n"
-        f"Values at the final step (seeds short of it are left out). *gap closed*: (candidate − SAC) / "
+        f"Values at SAC's final step (seeds and variants short of it are left out). *gap closed*: (candidate − SAC) / "
         f"(oracle − SAC), target "
         f"{GAP_TARGET:.0%}; *× SAC*: where there is no oracle, target {PLAIN_TARGET}; *over SAC-ln* (where "
         f"the env has it): the gap read from SAC with LC-SAC's LayerNorm critic (`SAC-ln`) to the oracle with it "
