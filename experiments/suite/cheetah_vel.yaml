@@ -13,7 +13,7 @@ variants:
   # the defaults until screen 9: LayerNorm after every hidden layer of the critics (seed 0)
   LC-SAC-ln-all: {algo: lcsac, critic_layer_norm: "true", seeds: 1}
   # rsac's encoders without LC-SAC's tanh head (context_squash=auto for rsac), as Ni et al. feed the LSTM's output
-  # on: with the tanh seed 1's actor context was dead by 7k steps (`saturated` 1.0, context_std 2e-5; seed 0 0.60)
+  # on: with the tanh seed 1's actor context was dead by 9k steps (`saturated` 1.0, context_std 2e-5; seed 0 0.60)
   rsac: {algo: rsac, context_squash: none}
   SAC-history-3: {algo: sac, history_length: 3}
   # SAC with a LayerNorm critic after every layer (LC-SAC's until screen 9): on changing HalfCheetah physics it, not the context, was what helped

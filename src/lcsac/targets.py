@@ -46,9 +46,10 @@ def gather(dirs: list[Path]) -> dict[str, dict[str, list[Path]]]:
     return found
 
 
-def finals(runs: list[Path], column: str, step: int | None = None) -> tuple[np.ndarray, list[Path]]:
-    """Each seed's value at `step` (by default the last evaluation step of the variant's furthest seed);
-    seeds short of it (still running, or stopped) are left out, and said so on stderr."""
+def finals(runs: list[Path], column: str, step: int | None = None) -> tuple[np.ndarray, list[Path], int]:
+    """Each seed's value at `step` (by default the last evaluation step of the variant's furthest seed), the
+    runs it comes from and the step; seeds short of it (still running, or stopped) are left out, and said so
+    on stderr."""
     curves = [(run, *read_eval(run / run_files.EVAL, column)) for run in runs]
     if step is None:
         step = max((int(steps[-1]) for _, steps, _ in curves if len(steps)), default=0)
@@ -56,7 +57,7 @@ def finals(runs: list[Path], column: str, step: int | None = None) -> tuple[np.n
     for run in short:
         print(f"lcsac: leaving out {run}: it has not reached step {step}", file=sys.stderr)
     kept = [(run, values[steps == step][0]) for run, steps, values in curves if np.any(steps == step)]
-    return np.array([value for _, value in kept]), [run for run, _ in kept]
+    return np.array([value for _, value in kept]), [run for run, _ in kept], step
 
 
 def worst_fall(steps: np.ndarray, values: np.ndarray) -> float:
@@ -83,7 +84,8 @@ def reference_falls(dirs: list[Path], metric: str = "return") -> list[dict]:
     for env, variants in gather(dirs).items():
         if SAC not in variants or ORACLE not in variants:
             continue
-        gap = float(finals(variants[ORACLE], column)[0].mean() - finals(variants[SAC], column)[0].mean())
+        sac, _, step = finals(variants[SAC], column)  # the oracle read at SAC's final step, as in `rows`
+        gap = float(finals(variants[ORACLE], column, step)[0].mean() - sac.mean())
         if gap <= 0:
             continue
         for role in (ORACLE, SAC):
@@ -121,9 +123,8 @@ def rows(dirs: list[Path], metric: str = "return") -> list[dict]:
     for env, variants in gather(dirs).items():
         if SAC not in variants:
             continue
-        sac, sac_runs = finals(variants[SAC], column)
         # every variant is read at SAC's final step: one stopped short is left out, never compared at its own
-        step = int(read_eval(sac_runs[0] / run_files.EVAL, column)[0][-1]) if sac_runs else 0
+        sac, _, step = finals(variants[SAC], column)
         oracle = finals(variants[ORACLE], column, step)[0] if ORACLE in variants else None
         rsac = finals(variants[RSAC], column, step)[0] if RSAC in variants else None
         sac_ln = float(finals(variants[SAC_LN], column, step)[0].mean()) if SAC_LN in variants else None
@@ -133,7 +134,7 @@ def rows(dirs: list[Path], metric: str = "return") -> list[dict]:
         for variant, runs in variants.items():
             if variant in (SAC, ORACLE, ORACLE_LN):
                 continue
-            x, runs = finals(runs, column, step)
+            x, runs, _ = finals(runs, column, step)
             if not len(x):
                 continue
             row = {"env": env, "variant": variant, "seeds": len(x), "final_mean": float(x.mean()),
