@@ -23,3 +23,6 @@ variants:
   # screen 10's hinge on the tanh's input (the gear row's LC-SAC-presquash-1): the defaults' seed 1 ends with
   # `saturated` 0.60 (the suite's limit 0.5); before the hinge can be a default it must hold this row's return
   LC-SAC-presquash-1: {algo: lcsac, beta_presquash: 1.0, seeds: 2}
+  # LC-SAC's context without the tanh head (as rsac's, which leads here at 220k): does the squash cost LC-SAC
+  # on a row where one hidden scalar is read off the reward? (InfoNCE's |c| is unbounded without it: see context_std)
+  LC-SAC-no-squash: {algo: lcsac, context_squash: none, seeds: 2}
