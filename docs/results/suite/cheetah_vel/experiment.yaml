@@ -13,7 +13,7 @@ variants:
   # the defaults until screen 9: LayerNorm after every hidden layer of the critics (seed 0)
   LC-SAC-ln-all: {algo: lcsac, critic_layer_norm: "true", seeds: 1}
   # rsac's encoders without LC-SAC's tanh head (context_squash=auto for rsac), as Ni et al. feed the LSTM's output
-  # on: with the tanh seed 1's actor context was dead by 7k steps (`saturated` 1.0, context_std 2e-5; seed 0 0.60)
+  # on: with the tanh seed 1's actor context was dead by 9k steps (`saturated` 1.0, context_std 2e-5; seed 0 0.60)
   rsac: {algo: rsac, context_squash: none}
   SAC-history-3: {algo: sac, history_length: 3}
   # SAC with a LayerNorm critic after every layer (LC-SAC's until screen 9): on changing HalfCheetah physics it, not the context, was what helped
@@ -23,4 +23,7 @@ variants:
   # screen 10's hinge on the tanh's input (the gear row's LC-SAC-presquash-1): the defaults' seed 1 ends with
   # `saturated` 0.60 (the suite's limit 0.5); before the hinge can be a default it must hold this row's return
   LC-SAC-presquash-1: {algo: lcsac, beta_presquash: 1.0, seeds: 2}
+  # LC-SAC's context without the tanh head (as rsac's, which leads here at 220k): does the squash cost LC-SAC
+  # on a row where one hidden scalar is read off the reward? (InfoNCE's |c| is unbounded without it: see context_std)
+  LC-SAC-no-squash: {algo: lcsac, context_squash: none, seeds: 2}
 scale: 1.0
