@@ -36,3 +36,27 @@ def test_velocity_tracking_reads_each_episode_target_and_velocity(tmp_path: Path
 def test_velocity_tracking_refuses_a_task_without_a_target_velocity(tmp_path: Path):
     with pytest.raises(SystemExit, match="not a target-velocity task"):
         script("velocity_tracking").tracking(train(tmp_path / "pg", "lcsac/PointGoal-v0"), 2)
+
+
+def test_run_cost_splits_a_runs_wall_time_into_plain_steps_bursts_and_evaluation(tmp_path: Path):
+    # 20 rows of 1000 steps: 2 s each, the start (random acting, then the warm-up burst) 1, 1 and 10 s, every
+    # 5000th step's burst 3 s more, and the row after the evaluation at 10k 1.5 s more
+    seconds = {step: 2.0 for step in range(1000, 20001, 1000)}
+    seconds.update({1000: 1.0, 2000: 1.0, 3000: 10.0})
+    for step in (5000, 10000, 15000, 20000):
+        seconds[step] += 3.0
+    seconds[11000] += 1.5
+    elapsed = np.cumsum([seconds[s] for s in sorted(seconds)])
+    rows = [f"{s},0.3,{s / t}" for s, t in zip(sorted(seconds), elapsed, strict=True)]
+    rows.insert(0, "step,context_std,steps_per_s")
+    (tmp_path / "train.csv").write_text("\n".join(rows) + "\n")
+    (tmp_path / "eval.csv").write_text("step,return_mean\n0,1\n10000,2\n20000,3\n")
+    (tmp_path / "config.yaml").write_text("algo: lcsac\nlog_every: 1000\nupdate_start: 2000\n"
+                                          "context_update_every: 5000\n")
+    part = script("run_cost").breakdown(tmp_path)
+    assert part["steps"] == 20000 and part["total"] == pytest.approx(sum(seconds.values()))
+    assert part["plain_per_1000"] == pytest.approx(2.0) and part["n_bursts"] == 4
+    assert part["bursts"] == pytest.approx(12.0) and part["evaluation"] == pytest.approx(1.5)
+    assert part["start"] == pytest.approx(12.0)
+    sac = dict(part, total=part["total"] / 2, plain_per_1000=1.0)
+    assert "| 2.00 | 2.00 |" in script("run_cost").table([part], sac)  # against a baseline half as long
