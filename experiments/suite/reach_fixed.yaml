@@ -19,6 +19,6 @@ variants:
   SAC-history-3: {algo: sac, history_length: 3}
   # screen 9's other candidate: every layer with a tuned alpha (0.35 at 50k; seeds 0-1)
   LC-SAC-ln-autotune: {algo: lcsac, critic_layer_norm: "true", autotune_alpha: true, seeds: 2}
-  # screens 10-13's hinge on the tanh's input: level on the point rows and cheetah-vel, live on the gear row
-  # (80 % of its gap on 2 seeds); before it can be a default it must hold reach (seeds 0-1)
+  # screens 10-13's hinge on the tanh's input: level on the point rows, cheetah-vel and the gear row, where it
+  # keeps the context live; before it can be a default it must hold reach (seeds 0-1)
   LC-SAC-presquash-1: {algo: lcsac, beta_presquash: 1.0, seeds: 2}
