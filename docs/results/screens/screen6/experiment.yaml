@@ -6,7 +6,8 @@ name: rsac_design
 steps: 50000
 eval_every: 2000
 seeds: 1
-base: {algo: rsac, eval_episodes: 20, checkpoint_every: 10000}
+# context_squash: tanh, what these runs ran with (auto is none for rsac since the cheetah-vel row)
+base: {algo: rsac, context_squash: tanh, eval_episodes: 20, checkpoint_every: 10000}
 envs: [lcsac/PointGoal-v0]
 variants:
   rsac-separate-critic-encoders: {critic_encoder: separate}
