@@ -9,4 +9,7 @@ envs: [HalfCheetah-v5, Hopper-v5]
 variants:
   SAC: {algo: sac}
   LC-SAC: {algo: lcsac}
+  # screen 10's hinge on the tanh's input: seeds 0 and 4 of LC-SAC end with `saturated` 0.66 and 0.60 (the suite's
+  # limit 0.5): does the hinge keep HalfCheetah's context live at no cost? (seed 4, HalfCheetah-v5 only)
+  LC-SAC-presquash-1: {algo: lcsac, beta_presquash: 1.0, seeds: [4]}
 scale: 1.0
