@@ -76,8 +76,26 @@ def test_context_squash_auto_is_tanh_but_none_for_rsac_and_old_rsac_runs_keep_th
         saved = Config.from_dict({**Config.from_dict({"algo": algo}).saved_dict(), "context_squash": "tanh"},
                                 saved=True)
         assert config_changes(saved, Config.from_dict({"algo": algo})) == {}
-    with pytest.raises(ConfigError, match="beta_presquash"):  # the hinge needs the tanh, auto's included
-        Config.from_dict({"algo": "rsac", "beta_presquash": 1.0})
+
+
+def test_the_hinge_is_on_where_lcsac_has_the_tanh_and_old_runs_keep_running_without_it():
+    from lcsac.trainer import config_changes
+
+    weight = {a: Config.from_dict({"algo": a}).presquash_weight for a in ("lcsac", "sac", "rsac")}
+    assert weight == {"lcsac": 1.0, "sac": 0.0, "rsac": 0.0}  # rsac's auto squash is none: no tanh input
+    assert Config.from_dict({"context_squash": "none"}).presquash_weight == 0.0
+    assert Config.from_dict({"preset": "paper"}).presquash_weight == 0.0
+    assert Config.from_dict({"algo": "rsac", "context_squash": "tanh"}).presquash_weight == 0.0  # LC-SAC's term only
+    assert Config.from_dict({"beta_presquash": 0.5}).presquash_weight == 0.5
+    assert Config.from_dict({"algo": "rsac"}).saved_dict()["beta_presquash"] == 0.0  # saved as trained
+    # a run saved before the field existed ran without the hinge (LEGACY); resuming it with today's default is a change
+    old = Config.from_dict({k: v for k, v in Config().saved_dict().items() if k != "beta_presquash"}, saved=True)
+    assert old.presquash_weight == 0.0
+    assert config_changes(old, Config()) == {"beta_presquash": (0.0, 1.0)}
+    # where there is no tanh the weight is nothing either way: not a change
+    no_tanh = Config.from_dict({**Config().saved_dict(), "context_squash": "none", "beta_presquash": 0.0}, saved=True)
+    assert config_changes(no_tanh, Config.from_dict({"context_squash": "none"})) == {}
+    assert config_changes(no_tanh, Config()) == {"context_squash": ("none", "auto"), "beta_presquash": (0.0, 1.0)}
 
 
 def test_a_run_saves_auto_resolved_and_an_unresolved_saved_auto_keeps_what_it_meant():
@@ -96,7 +114,6 @@ def test_a_run_saves_auto_resolved_and_an_unresolved_saved_auto_keeps_what_it_me
     ({"context_batch_size": 1}, "context_batch_size"), ({"buffer_size": 10}, "buffer_size"),
     ({"hidden_sizes": [0]}, "hidden_sizes"), ({"device": "gpu"}, "device"), ({"lr": math.nan}, "lr"),
     ({"beta_kl": 0.2}, "beta_kl"),  # needs a probabilistic context
-    ({"beta_presquash": 0.1, "context_squash": "none"}, "beta_presquash"),  # needs a squash
     ({"autotune_alpha": True, "alpha": 0}, "alpha"),
 ])
 def test_invalid_values_name_the_field(values, key):

@@ -10,7 +10,8 @@ name: suite_cheetah_gear
 steps: 200000
 eval_every: 10000
 seeds: 3
-base: {eval_episodes: 10, checkpoint_every: 20000}
+# beta_presquash: 0.0: the hinge off, as these runs were made before it became LC-SAC's default (screen 14)
+base: {beta_presquash: 0.0, eval_episodes: 10, checkpoint_every: 20000}
 envs: ["nonstationary/HalfCheetah-v5?params=gear&scale=0.1:1"]
 variants:
   oracle: {algo: sac, env_options: reveal=true}

@@ -4,7 +4,8 @@ name: suite_cheetah_vel
 steps: 300000
 eval_every: 10000
 seeds: 3
-base: {eval_episodes: 20, checkpoint_every: 25000, max_episode_steps: 200}
+# beta_presquash: 0.0: the hinge off, as these runs were made before it became LC-SAC's default (screen 14)
+base: {beta_presquash: 0.0, eval_episodes: 20, checkpoint_every: 25000, max_episode_steps: 200}
 envs: [metarl/cheetah-vel-v5]
 variants:
   oracle: {algo: sac, env_options: reveal=true}

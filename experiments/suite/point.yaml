@@ -10,7 +10,8 @@ name: suite_point
 steps: 50000
 eval_every: 2000
 seeds: 5
-base: {eval_episodes: 20, checkpoint_every: 10000}
+# beta_presquash: 0.0: the hinge off, as these runs were made before it became LC-SAC's default (screen 14)
+base: {beta_presquash: 0.0, eval_episodes: 20, checkpoint_every: 10000}
 envs:
   - lcsac/PointDynamics-v0
   - lcsac/PointDynamics-v0?every=25

@@ -84,7 +84,7 @@ class Agent:
         if self.objective is not None:
             columns += self.objective.columns
             columns += ["loss_kl"] if self.config.beta_kl > 0 else []
-            columns += ["loss_presquash"] if self.config.beta_presquash > 0 else []
+            columns += ["loss_presquash"] if self.config.presquash_weight > 0 else []
             columns += ["loss_critic_encoder"] if self.config.beta_critic > 0 else []
             columns += self.spread_columns
         return columns
@@ -243,7 +243,7 @@ class Agent:
 
     def update_encoder(self, windows: WindowBatch | None = None) -> dict[str, Tensor]:
         """Phase 3: one step on J_q(ω) = L_CP + β1·L_critic + β2·KL(q(c|e) ‖ N(0, I)) (eq. 5), plus lcsac's
-        `beta_presquash`·E[max(|z| − 2, 0)²] on the squash's input when set."""
+        `beta_presquash`·E[max(|z| − 2, 0)²] on the tanh's input (the hinge)."""
         cfg, encoder = self.config, self.encoder
         assert encoder is not None and self.context_buffer is not None
         if windows is None:
@@ -289,9 +289,9 @@ class Agent:
             loss_kl = dist.kl_to_standard_normal().mean()
             loss = loss + cfg.beta_kl * loss_kl
             stats["loss_kl"] = loss_kl.detach()
-        if cfg.beta_presquash > 0:  # E[max(|z| − 2, 0)²] on the tanh's input z: nothing while |c| < tanh 2
+        if cfg.presquash_weight > 0:  # E[max(|z| − 2, 0)²] on the tanh's input z: nothing while |c| < tanh 2
             loss_presquash = dist.presquash_excess()
-            loss = loss + cfg.beta_presquash * loss_presquash
+            loss = loss + cfg.presquash_weight * loss_presquash
             stats["loss_presquash"] = loss_presquash.detach()
 
         # Gradients for ω and W only (the critics are not trained here), straight into the Adam kernel.

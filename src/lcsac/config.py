@@ -24,8 +24,7 @@ class ConfigError(ValueError):
 def _opt(default: Any, help: str, *, choices: tuple[str, ...] | None = None,
          low: float | None = None, high: float | None = None,
          low_open: bool = False, pattern: str | None = None) -> Any:
-    meta = {"help": help, "choices": choices, "low": low, "high": high, "low_open": low_open,
-            "pattern": pattern}
+    meta = {"help": help, "choices": choices, "low": low, "high": high, "low_open": low_open, "pattern": pattern}
     if isinstance(default, list):
         return field(default_factory=lambda: list(default), metadata=meta)
     return field(default=default, metadata=meta)
@@ -49,11 +48,12 @@ PAPER = {
 }
 PRESETS: dict[str, dict[str, Any]] = {"lcsac": {}, "paper": PAPER}
 # Fields whose default changed after they were added: the value a run saved before they existed ran with.
-LEGACY = {"beta_state": 0.0, "state_var_floor": 0.0, "state_targets": "raw", "critic_layer_norm": "false"}
-ENCODER_LEGACY = ("beta_state", "state_var_floor", "state_targets")  # the LEGACY fields only LC-SAC's encoder reads
+LEGACY = {"beta_state": 0.0, "state_var_floor": 0.0, "state_targets": "raw", "critic_layer_norm": "false",
+          "beta_presquash": 0.0}
+ENCODER_LEGACY = ("beta_state", "state_var_floor", "state_targets", "beta_presquash")  # read by LC-SAC alone
 # Fields compared by what they resolve to (a property), not by their value: critic_layer_norm=auto is false for sac.
 # A run saves them resolved (`Config.saved_dict`), so that a run keeps what it ran with when auto's meaning changes.
-RESOLVED = {"critic_layer_norm": "critic_norm", "context_squash": "squash"}
+RESOLVED = {"critic_layer_norm": "critic_norm", "context_squash": "squash", "beta_presquash": "presquash_weight"}
 # What auto meant for a run that saved it unresolved (before runs saved RESOLVED fields resolved): algo -> value.
 SAVED_AUTO = {"critic_layer_norm": {"lcsac": "true"}}
 # critic_layer_norm's values where the network's spelling (`sac.LAYER_NORM_CHOICES`) differs; first, last: the same
@@ -118,9 +118,9 @@ class Config:
                                "after it", low=0)
     beta_critic: float = _opt(0.0, "beta_1: weight of the critic loss in the encoder objective", low=0)
     beta_kl: float = _opt(0.0, "beta_2: weight of KL(q(c|e) || N(0, I)) (probabilistic context)", low=0)
-    beta_presquash: float = _opt(0.0, "weight of E[max(|z| - 2, 0)^2] on the tanh's input z (context_squash=tanh; "
-                                 "an lcsac addition): holds entries off tanh's flat ends (|c| > 0.99, no gradient "
-                                 "left) without shrinking those inside", low=0)
+    beta_presquash: float = _opt(1.0, "weight of E[max(|z| - 2, 0)^2] on the tanh's input z (an lcsac addition; "
+                                 "nothing without the tanh: context_squash=none, rsac): holds entries off tanh's "
+                                 "flat ends (|c| > 0.99, no gradient left) without shrinking those inside", low=0)
     beta_state: float = _opt(1.0, "reward objective: weight of decoding each step's change of state too "
                              "(per-dimension variance-normalised; hidden dynamics; unused by infonce)", low=0)
     state_var_floor: float = _opt(0.01, "beta_state: floor each dimension's Var(delta s) at this fraction of the "
@@ -214,9 +214,6 @@ class Config:
             if self.encoder_input_norm and not self.uses_context:
                 errors.append(f"encoder_input_norm=True: only LC-SAC's encoder (algo=lcsac) has input statistics; "
                               f"algo={self.algo}")
-            if self.beta_presquash > 0 and self.squash != "tanh":
-                errors.append(f"beta_presquash={self.beta_presquash}: the penalty is on the squash's input; "
-                              "it needs context_squash=tanh")
             if self.beta_kl > 0 and self.context_type != "probabilistic":
                 errors.append(f"beta_kl={self.beta_kl}: the KL term needs context_type=probabilistic")
         if errors:
@@ -243,6 +240,12 @@ class Config:
         if self.context_squash == "auto":
             return "none" if self.recurrent else "tanh"
         return self.context_squash
+
+    @property
+    def presquash_weight(self) -> float:
+        """The hinge's weight as trained: `beta_presquash` where LC-SAC's encoder has the tanh, else 0 (no
+        squash input to hold off its flat ends: context_squash=none, the paper's preset, rsac, SAC)."""
+        return self.beta_presquash if self.uses_context and self.squash == "tanh" else 0.0
 
     @property
     def recurrent(self) -> bool:
@@ -289,7 +292,8 @@ class Config:
     def saved_dict(self) -> dict[str, Any]:
         """`to_dict` with every RESOLVED field as it resolved (auto written out): what a run saves."""
         setting = {norm: value for value, norm in CRITIC_NORM_OF.items()}.get(self.critic_norm, self.critic_norm)
-        return {**self.to_dict(), "critic_layer_norm": setting, "context_squash": self.squash}
+        return {**self.to_dict(), "critic_layer_norm": setting, "context_squash": self.squash,
+                "beta_presquash": self.presquash_weight}
 
     def to_yaml(self, path: str | Path) -> None:
         """A run's config.yaml: `saved_dict`, read back with `from_yaml(path, saved=True)`."""

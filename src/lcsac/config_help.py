@@ -47,6 +47,10 @@ DEPARTURES: dict[str, str] = {
                         "(screen 3)",
     "context_squash": "unbounded contexts make SAC diverge on PointGoal (|c| ~ 16 after one burst); auto is none "
                       "for rsac: its tanh head died on cheetah-vel (saturated 1.0 by 9k steps, seed 1)",
+    "beta_presquash": "the defaults' contexts ended saturated on cheetah-vel (0.60), plain HalfCheetah (0.66, 0.60) "
+                      "and the gear row (1.0, dead from the warm-up); with the hinge 0.00 on every seed, the return "
+                      "level (cheetah-vel -155, -92 against -157, -82; gear 1452, 1742 against 1467, 1726; the point "
+                      "rows within their spread; screen 14)",
     "critic_layer_norm": "auto: after the first hidden layer for LC-SAC, whose critic is steep in c (reach-fixed, "
                          "150k, 2 seeds: success 1.00, 0.80; without any the mean squared TD error is 78.6 at 50k "
                          "and LC-SAC collapses); after every layer (the default until screen 9) cheetah-vel never "
