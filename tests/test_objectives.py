@@ -165,8 +165,8 @@ def test_a_new_objective_trains_and_reaches_train_csv_without_touching_the_train
     assert model.agent.objective.scale.item() != scale  # trained with the encoder
     with (tmp_path / "run" / "train.csv").open() as f:
         rows = list(csv.DictReader(f))
-    expected = ["loss_mean_reward", *(["loss_kl", "loss_critic_encoder"] if fields else []),
-                "context_std", "saturated"]
+    expected = ["loss_mean_reward", *(["loss_kl"] if fields else []), "loss_presquash",  # the hinge: a default
+                *(["loss_critic_encoder"] if fields else []), "context_std", "saturated"]
     assert list(rows[0])[6 : 6 + len(expected)] == expected
     assert np.isfinite(float(rows[-1]["loss_mean_reward"]))
     assert "mean_reward" in model.agent.state_dict()
