@@ -16,36 +16,32 @@ ideally run side by side: only figures taken side by side compare).
 from __future__ import annotations
 
 import argparse
-import csv
 from pathlib import Path
 
 import numpy as np
-import yaml
+
+from lcsac import run_files
+from lcsac.config import Config
+from lcsac.plotting import read_eval
 
 
 def row_seconds(train_csv: Path) -> tuple[np.ndarray, np.ndarray]:
     """(step, seconds) of every train.csv row's interval."""
-    with open(train_csv) as f:
-        rows = [r for r in csv.DictReader(f) if r.get("steps_per_s")]
-    steps = np.array([int(r["step"]) for r in rows])
-    elapsed = steps / np.array([float(r["steps_per_s"]) for r in rows])
-    return steps, np.diff(elapsed, prepend=0.0)
+    steps, steps_per_s = read_eval(train_csv, "steps_per_s")
+    return steps, np.diff(steps / steps_per_s, prepend=0.0)
 
 
 def breakdown(run: Path) -> dict:
     """Seconds per part of one run (and the plain rows' median per 1000 steps)."""
-    missing = [name for name in ("config.yaml", "train.csv", "eval.csv") if not (run / name).exists()]
+    missing = [name for name in (run_files.CONFIG, run_files.TRAIN, run_files.EVAL) if not (run / name).exists()]
     if missing:
         raise SystemExit(f"{run}: no {', '.join(missing)} (not a run directory written by lcsac train?)")
-    config = yaml.safe_load((run / "config.yaml").read_text())
-    steps, seconds = row_seconds(run / "train.csv")
-    every = config["log_every"]
-    with open(run / "eval.csv") as f:
-        evaluated = {int(r["step"]) for r in csv.DictReader(f)}
-    after_eval = np.isin(steps - every, list(evaluated))
-    n_c = config["context_update_every"]
-    bursts = (steps % n_c == 0) & (config["algo"] == "lcsac") & (steps > config["update_start"])
-    start = steps <= config["update_start"] + every  # random acting, then the row of the warm-up burst
+    config = Config.from_yaml(run / run_files.CONFIG, saved=True)
+    steps, seconds = row_seconds(run / run_files.TRAIN)
+    every = config.log_every
+    after_eval = np.isin(steps - every, read_eval(run / run_files.EVAL, "step")[0])
+    bursts = (steps % config.context_update_every == 0) & config.uses_context & (steps > config.update_start)
+    start = steps <= config.update_start + every  # random acting, then the row of the warm-up burst
     plain = ~(after_eval | bursts | start)
     median = float(np.median(seconds[plain]))
     excess = seconds - median  # what a row took beyond a plain one
@@ -78,8 +74,8 @@ def main() -> None:
     parser.add_argument("--baseline", type=Path, help="a run to give every figure against (SAC, side by side)")
     args = parser.parse_args()
     baseline = breakdown(args.baseline) if args.baseline else None
-    parts = [breakdown(run) for run in ([args.baseline] if args.baseline else []) + args.runs]
-    print(table(parts, baseline))
+    parts = [breakdown(run) for run in args.runs]
+    print(table(([baseline] if baseline else []) + parts, baseline))
 
 
 if __name__ == "__main__":
