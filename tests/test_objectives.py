@@ -198,3 +198,24 @@ def test_a_run_saved_before_the_state_decoder_existed_loads_as_it_ran(tiny, tmp_
     meta = grid_state.checkpoint_meta(run)
     assert grid_state.config_mismatch(meta, tiny(steps=300, beta_state=0.0)) is None
     assert "beta_state: run 0.0, grid 1.0" in grid_state.config_mismatch(meta, tiny(steps=300))
+
+
+def test_state_fields_where_nothing_reads_them_are_no_change():
+    """state_var_floor and state_targets act only through the state decoder (beta_state > 0), beta_state only
+    through the reward decoder of LC-SAC: a difference where neither config reads them is the same run, and
+    is a change as soon as one of them does."""
+    from lcsac.trainer import config_changes
+
+    no_state = Config.from_dict({"beta_state": 0.0, "state_var_floor": 0.0, "state_targets": "raw"})
+    assert config_changes(no_state, Config.from_dict({"beta_state": 0.0})) == {}
+    with_state = Config.from_dict({"beta_state": 1.0, "state_var_floor": 0.0, "state_targets": "raw"})
+    assert config_changes(with_state, Config()) == {"state_var_floor": (0.0, 0.01),
+                                                    "state_targets": ("raw", "standardized")}
+    # one of the two decodes states: the floor it read differs from the one the other would not read
+    assert set(config_changes(no_state, Config())) == {"beta_state", "state_var_floor", "state_targets"}
+    # SAC and InfoNCE's LC-SAC read none of them
+    sac = Config.from_dict({"algo": "sac", "beta_state": 0.0, "state_targets": "raw"})
+    assert config_changes(sac, Config.from_dict({"algo": "sac"})) == {}
+    infonce = Config.from_dict({"encoder_objective": "infonce", "beta_state": 0.0, "state_var_floor": 0.5})
+    assert config_changes(infonce, Config.from_dict({"encoder_objective": "infonce"})) == {}
+    assert Config.from_dict({"preset": "paper"}).decodes_rewards is False

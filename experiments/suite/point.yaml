@@ -23,7 +23,7 @@ variants:
   LC-SAC-ln-all: {algo: lcsac, critic_layer_norm: "true"}
   # the defaults before standardized state targets and the LayerNorm critic (reach's screen 8)
   LC-SAC-raw-no-ln: {algo: lcsac, state_targets: raw, state_var_floor: 0.0, critic_layer_norm: "false"}
-  LC-SAC-before: {algo: lcsac, beta_state: 0.0, state_targets: raw, state_var_floor: 0.0, critic_layer_norm: "false", seeds: 2}
+  LC-SAC-before: {algo: lcsac, beta_state: 0.0, critic_layer_norm: "false", seeds: 2}
   SAC-history-3: {algo: sac, history_length: 3, seeds: 3}
   rsac: {algo: rsac, context_squash: tanh, seeds: 3}   # as the published runs ran (auto is none for rsac now)
   # SAC with a LayerNorm critic after every layer (LC-SAC's until screen 9; auto is off for SAC): the fair SAC reference

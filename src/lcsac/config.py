@@ -50,7 +50,9 @@ PRESETS: dict[str, dict[str, Any]] = {"lcsac": {}, "paper": PAPER}
 # Fields whose default changed after they were added: the value a run saved before they existed ran with.
 LEGACY = {"beta_state": 0.0, "state_var_floor": 0.0, "state_targets": "raw", "critic_layer_norm": "false",
           "beta_presquash": 0.0}
-ENCODER_LEGACY = ("beta_state", "state_var_floor", "state_targets", "beta_presquash")  # read by LC-SAC alone
+# Fields read only where another setting asks for them: field -> the property that says whether a config reads
+# it. Two configs that differ in such a field where neither reads it make the same run (`config_changes`).
+READ_WHERE = {"beta_state": "decodes_rewards", "state_var_floor": "decodes_states", "state_targets": "decodes_states"}
 # Fields compared by what they resolve to (a property), not by their value: critic_layer_norm=auto is false for sac.
 # A run saves them resolved (`Config.saved_dict`), so that a run keeps what it ran with when auto's meaning changes.
 RESOLVED = {"critic_layer_norm": "critic_norm", "context_squash": "squash", "beta_presquash": "presquash_weight"}
@@ -246,6 +248,17 @@ class Config:
         """The hinge's weight as trained: `beta_presquash` where LC-SAC's encoder has the tanh, else 0 (no
         squash input to hold off its flat ends: context_squash=none, the paper's preset, rsac, SAC)."""
         return self.beta_presquash if self.uses_context and self.squash == "tanh" else 0.0
+
+    @property
+    def decodes_rewards(self) -> bool:
+        """LC-SAC's encoder trained by the reward decoder (`encoder_objective=reward`): what reads `beta_state`."""
+        return self.uses_context and self.encoder_objective == "reward"
+
+    @property
+    def decodes_states(self) -> bool:
+        """The decoder decodes each step's change of state too (`beta_state` > 0): what reads `state_var_floor`
+        and `state_targets`."""
+        return self.decodes_rewards and self.beta_state > 0
 
     @property
     def recurrent(self) -> bool:

@@ -11,7 +11,7 @@ import traceback
 from pathlib import Path
 
 from lcsac import lock, run_files
-from lcsac.config import ENCODER_LEGACY, Config
+from lcsac.config import Config
 
 
 def checkpoint_meta(run_dir: Path) -> dict | None:
@@ -68,9 +68,7 @@ def config_mismatch(meta: dict | None, config: Config) -> str | None:
 
     if meta is None:
         return None
-    # these LEGACY fields (a default that changed) belong to LC-SAC's encoder objective: SAC and rsac never read them
-    ignored = set(RESUMABLE_CHANGES) | (set() if config.uses_context else set(ENCODER_LEGACY))
-    changes = config_changes(Config.from_dict(meta["config"], saved=True), config, ignored)
+    changes = config_changes(Config.from_dict(meta["config"], saved=True), config, RESUMABLE_CHANGES)
     if not changes:
         return None
     differ = "; ".join(f"{k}: run {v!r}, grid {x!r}" for k, (v, x) in changes.items())

@@ -26,7 +26,7 @@ from tqdm import tqdm
 
 from lcsac import checkpoint, envs, lock, run_files
 from lcsac.agent import Agent
-from lcsac.config import RESOLVED, SB3_ALGOS, Config, ConfigError
+from lcsac.config import READ_WHERE, RESOLVED, SB3_ALGOS, Config, ConfigError
 from lcsac.evaluation import ContextSamples, evaluate, make_eval_env
 from lcsac.logger import RunLogger
 from lcsac.policy import Policy
@@ -37,8 +37,11 @@ RESUMABLE_CHANGES = ("steps", "device", "threads")  # config fields a resume may
 
 def config_changes(saved: Config, now: Config, ignore=RESUMABLE_CHANGES) -> dict[str, tuple[Any, Any]]:
     """field -> (saved value, value now) for every field outside `ignore` where a run's saved config and the
-    config it is resumed (or re-run) with differ (a RESOLVED field: where what it resolves to differs)."""
+    config it is resumed (or re-run) with differ (a RESOLVED field: where what it resolves to differs; a
+    READ_WHERE field: only where one of the two reads it)."""
     def same(k: str, v: Any) -> bool:
+        if k in READ_WHERE and not (getattr(saved, READ_WHERE[k]) or getattr(now, READ_WHERE[k])):
+            return True
         return getattr(saved, RESOLVED[k]) == getattr(now, RESOLVED[k]) if k in RESOLVED else getattr(now, k) == v
 
     return {k: (v, getattr(now, k)) for k, v in saved.to_dict().items() if k not in ignore and not same(k, v)}

@@ -18,11 +18,11 @@ variants:
   # the defaults before standardized state targets and the LayerNorm critic (reach's screen 8)
   LC-SAC-raw-no-ln: {algo: lcsac, state_targets: raw, state_var_floor: 0.0, critic_layer_norm: "false"}
   # the defaults before the state decoder (screen 7)
-  LC-SAC-before: {algo: lcsac, beta_state: 0.0, state_targets: raw, state_var_floor: 0.0, critic_layer_norm: "false"}
+  LC-SAC-before: {algo: lcsac, beta_state: 0.0, critic_layer_norm: "false"}
   SAC-history-3: {algo: sac, history_length: 3}
   SAC: {algo: sac}
   rsac: {algo: rsac, context_squash: tanh}   # what the published runs ran with (auto is none for rsac now)
   oracle: {algo: sac, env_options: reveal=true}
-  LC-SAC-paper-frozen-encoder: {algo: lcsac, preset: paper, state_var_floor: 0.0, state_targets: raw, freeze_encoder: true}
-  LC-SAC-paper: {algo: lcsac, preset: paper, state_var_floor: 0.0, state_targets: raw, seeds: 3}   # 28 min a run on one core
+  LC-SAC-paper-frozen-encoder: {algo: lcsac, preset: paper, freeze_encoder: true}
+  LC-SAC-paper: {algo: lcsac, preset: paper, seeds: 3}   # 28 min a run on one core
 scale: 1.0

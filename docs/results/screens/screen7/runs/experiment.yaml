@@ -6,6 +6,10 @@ base:
   algo: lcsac
   eval_episodes: 20
   checkpoint_every: 10000
+  state_var_floor: 0.0
+  state_targets: raw
+  critic_layer_norm: 'false'
+  beta_presquash: 0.0
 envs:
 - lcsac/PointDynamics-v0?every=25
 - lcsac/PointDynamics-v0
