@@ -60,3 +60,27 @@ def test_run_cost_splits_a_runs_wall_time_into_plain_steps_bursts_and_evaluation
     assert part["start"] == pytest.approx(12.0)
     sac = dict(part, total=part["total"] / 2, plain_per_1000=1.0)
     assert "| 2.00 | 2.00 |" in script("run_cost").table([part], sac)  # against a baseline half as long
+
+
+def test_critic_error_reads_each_stretch_of_the_runs_and_sets_it_against_the_oracle_and_sac(tmp_path: Path):
+    # 10 rows of 1000 steps; loss_q = the row's step in thousands times the variant's factor, entropy 0.5
+    def run(variant: str, seed: int, factor: float) -> None:
+        directory = tmp_path / "env" / variant / f"seed{seed}"
+        directory.mkdir(parents=True)
+        rows = [f"{s},{factor * s / 1000},0.5" for s in range(1000, 10001, 1000)]
+        (directory / "train.csv").write_text("step,loss_q,entropy\n" + "\n".join(rows) + "\n")
+        (directory / "eval.csv").write_text("step,return_mean\n0,1\n")
+    run("oracle", 0, 1.0)
+    run("SAC", 0, 2.0)
+    run("LC-SAC", 0, 4.0)
+    run("LC-SAC", 1, 8.0)
+    module = script("critic_error")
+    # a quarter: steps 2000-3000; half: 5000 alone (4500-5500); the last tenth: 9000-10000
+    assert module.at(tmp_path / "env/oracle/seed0/train.csv", "loss_q") == {"25%": 2.5, "50%": 5.0,
+                                                                           "last 10%": 9.5}
+    found = {r["variant"]: r for r in module.rows([tmp_path], ["LC-SAC"])}
+    assert set(found) == {"LC-SAC"} and found["LC-SAC"]["seeds"] == 2
+    assert found["LC-SAC"]["loss_q last 10%"] == pytest.approx(6 * 9.5)  # the seeds' mean of 4x and 8x
+    assert found["LC-SAC"]["x oracle"] == pytest.approx(6.0) and found["LC-SAC"]["x SAC"] == pytest.approx(3.0)
+    assert found["LC-SAC"]["entropy last 10%"] == pytest.approx(0.5)
+    assert "| env | LC-SAC | 2 | 15 | 30 | 57 | 6 | 3 | 0.50 |" in module.table(list(found.values()))
