@@ -44,11 +44,12 @@ def report(run: Path, recent: int, samples: int) -> None:
     same = td_errors(agent, b, b.context)
     offset = agent.context_buffer.offset[slots]
     print(f"  with c in place of c': {same.mean():.2f}")
-    print("  episode steps | transitions | with c' (trained) | with c in place of c'")
+    print("  episode steps | transitions | with c' (trained) | share of the error | with c in place of c'")
     for lo, hi in OFFSETS:
         k = (offset >= lo) & (offset < hi)
         if k.any():
-            print(f"  {lo}-{min(hi, offset.max() + 1) - 1} | {k.sum()} | {stored[k].mean():.2f} | {same[k].mean():.2f}")
+            print(f"  {lo}-{min(hi, offset.max() + 1) - 1} | {k.sum()} | {stored[k].mean():.2f} | "
+                  f"{stored[k].sum() / stored.sum():.0%} | {same[k].mean():.2f}")
 
 
 def main() -> None:

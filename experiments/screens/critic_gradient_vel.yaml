@@ -14,9 +14,9 @@
 name: critic_gradient_vel
 steps: 300000
 eval_every: 10000
-seeds: [1]
+seeds: [0, 1]
 base: {algo: lcsac, eval_episodes: 20, checkpoint_every: 25000, max_episode_steps: 200}
 envs: [metarl/cheetah-vel-v5]
 variants:
-  beta-critic-1: {beta_critic: 1.0}
+  beta-critic-1: {beta_critic: 1.0, seeds: [1]}
   bootstrap-current: {bootstrap_context: current}
