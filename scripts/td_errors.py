@@ -1,5 +1,6 @@
 """Where a run's critic misses its TD targets: the mean squared TD error over D_rl's recent transitions, by the
-step of the episode, and with V(s', .) taking the stored c' (as trained), or c in its place.
+step of the episode, and with V(s', .) taking the stored c' (`bootstrap_context=next`), or c in its place
+(`current`); the run's own is marked (trained).
 
     python scripts/td_errors.py RUN [RUN ...] [--recent 20000] [--samples 8192]
 
@@ -38,13 +39,17 @@ def report(run: Path, recent: int, samples: int) -> None:
     slots = np.random.default_rng(0).integers(max(0, n - recent), n, samples)
     b = agent.rl_buffer.batch(slots)
     stored = td_errors(agent, b, b.next_context)
-    print(f"{run}: step {model.step}, mean squared TD error {stored.mean():.2f} (median {np.median(stored):.2f})")
+    trained = agent.config.bootstrap_context if agent.context_buffer is not None else "next"
+    with_next = "with c'" + (" (trained)" if trained == "next" else "")
+    with_current = "with c" + (" (trained)" if trained == "current" else "")
+    print(f"{run}: step {model.step}, mean squared TD error {with_next} {stored.mean():.2f} "
+          f"(median {np.median(stored):.2f})")
     if agent.context_buffer is None:
         return
     same = td_errors(agent, b, b.context)
     offset = agent.context_buffer.offset[slots]
-    print(f"  with c in place of c': {same.mean():.2f}")
-    print("  episode steps | transitions | with c' (trained) | share of the error | with c in place of c'")
+    print(f"  {with_current} in place of c': {same.mean():.2f}")
+    print(f"  episode steps | transitions | {with_next} | share of that error | {with_current}")
     for lo, hi in OFFSETS:
         k = (offset >= lo) & (offset < hi)
         if k.any():

@@ -78,6 +78,15 @@ def test_context_squash_auto_is_tanh_but_none_for_rsac_and_old_rsac_runs_keep_th
         assert config_changes(saved, Config.from_dict({"algo": algo})) == {}
 
 
+def test_the_td_targets_context_is_read_by_lcsac_alone():
+    from lcsac.trainer import config_changes
+
+    for algo, change in (("lcsac", {"bootstrap_context": ("start", "next")}), ("sac", {}), ("rsac", {})):
+        saved = Config.from_dict({**Config.from_dict({"algo": algo}).saved_dict(), "bootstrap_context": "start"},
+                                 saved=True)
+        assert config_changes(saved, Config.from_dict({"algo": algo})) == change
+
+
 def test_the_hinge_is_on_where_lcsac_has_the_tanh_and_old_runs_keep_running_without_it():
     from lcsac.trainer import config_changes
 

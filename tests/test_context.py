@@ -94,19 +94,25 @@ def test_recomputed_contexts_equal_the_stored_ones_while_the_encoder_is_unchange
     assert torch.isfinite(stats["loss_q"])
 
 
-@pytest.mark.parametrize("bootstrap", ["next", "current"])
+@pytest.mark.parametrize("bootstrap", ["next", "current", "start"])
 def test_bootstrap_context_picks_the_context_of_the_td_targets_next_state(tiny, bootstrap):
     model = LCSAC(tiny(update_start=10_000, steps=300, eval_every=10_000, bootstrap_context=bootstrap))
     model.learn()
     agent, seen = model.agent, []
     agent._sac_update = lambda batch: seen.append(batch) or {}
-    agent.update_rl(3)
-    rl = agent.rl_buffer
+    agent.update_rl(20)
+    rl, starts = agent.rl_buffer, 0
     for batch in seen:
         # the batch's (obs, act) rows identify its slots; c is always the stored c of those slots
         rows = [int(np.flatnonzero((rl.obs[: len(rl)] == o).all(1) & (rl.act[: len(rl)] == a).all(1))[0])
                 for o, a in zip(batch.obs.numpy(), batch.act.numpy(), strict=True)]
         np.testing.assert_array_equal(batch.context.numpy(), rl.context[rows])
-        expected = rl.next_context[rows] if bootstrap == "next" else rl.context[rows]
+        first = agent.context_buffer.offset[rows] == 0  # an episode's first step: c is the empty window's
+        starts += int(first.sum())
+        own = {"next": np.zeros_like(first), "current": np.ones_like(first), "start": first}[bootstrap]
+        expected = np.where(own[:, None], rl.context[rows], rl.next_context[rows])
         np.testing.assert_array_equal(batch.next_context.numpy(), expected)
         assert bootstrap == "next" or not np.array_equal(rl.next_context[rows], rl.context[rows])
+    assert starts > 0  # the draws hold episode starts, where "start" takes c
+    if bootstrap == "start":  # ... and steps after them, where it takes c' (checked row by row above)
+        assert starts < sum(len(b.obs) for b in seen)

@@ -14,3 +14,5 @@ envs:
   - lcsac/PointDynamics-v0?every=25
 variants:
   bootstrap-current: {bootstrap_context: current}
+  # c at an episode's first step only (where the window is empty), c' elsewhere
+  bootstrap-start: {bootstrap_context: start}

@@ -4,8 +4,8 @@
 # screened in the loop on the three point rows before reach (50k, then metaworld/reach-v3-10?object=fixed
 # at 50k against screen 8's runs): half the encoder updates per burst (250 of every 5000 steps, about
 # -0.16x), or half the windows per update (InfoNCE and the decoders see 64 windows, about -0.12x).
-# The defaults' own runs are seeds 0-1 of LC-SAC in suite/point.yaml and pointgoal.yaml (the same
-# configuration), so they are not run again here. Not yet run.
+# Today's defaults' own runs are screens/presquash_points.yaml's seeds 0-1 (the same configuration since
+# screen 14), so they are not run again here. Not yet run.
 name: cost_levers
 steps: 50000
 eval_every: 2000

@@ -154,13 +154,18 @@ class Agent:
         b = self.rl_buffer.batch(slots)
         arrays = [self._tensor(x) for x in (b.context, b.obs, b.act, b.rew, b.next_context, b.next_obs,
                                             b.terminated)]
+        bootstrap = self.config.bootstrap_context
+        if bootstrap == "start" and self.context_buffer is not None:  # the slots of an episode's first step
+            starts = self._tensor(self.context_buffer.offset[slots] == 0).bool()[..., None]
         stats = []
         for i in range(updates):
             batch = Batch(*(x[i] for x in arrays))
             if self.config.recompute_context and self.encoder is not None:
                 batch.context, batch.next_context = self.recompute_contexts(slots[i])
-            if self.config.bootstrap_context == "current":
+            if bootstrap == "current":
                 batch.next_context = batch.context  # V(s', c): one context for both ends of the backup
+            elif bootstrap == "start" and self.context_buffer is not None:  # V(s_1, c_0) after an empty window
+                batch.next_context = torch.where(starts[i], batch.context, batch.next_context)
             stats.append(self._sac_update(batch))
         return stats
 

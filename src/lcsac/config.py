@@ -52,7 +52,8 @@ LEGACY = {"beta_state": 0.0, "state_var_floor": 0.0, "state_targets": "raw", "cr
           "beta_presquash": 0.0}
 # Fields read only where another setting asks for them: field -> the property that says whether a config reads
 # it. Two configs that differ in such a field where neither reads it make the same run (`config_changes`).
-READ_WHERE = {"beta_state": "decodes_rewards", "state_var_floor": "decodes_states", "state_targets": "decodes_states"}
+READ_WHERE = {"beta_state": "decodes_rewards", "state_var_floor": "decodes_states", "state_targets": "decodes_states",
+              "bootstrap_context": "uses_context"}
 # Fields compared by what they resolve to (a property), not by their value: critic_layer_norm=auto is false for sac.
 # A run saves them resolved (`Config.saved_dict`), so that a run keeps what it ran with when auto's meaning changes.
 RESOLVED = {"critic_layer_norm": "critic_norm", "context_squash": "squash", "beta_presquash": "presquash_weight"}
@@ -137,9 +138,11 @@ class Config:
                                    "(window mode; the paper found it unstable, so off by default)")
     refresh_contexts: bool = _opt(True, "after every encoder burst recompute every c, c' stored in D_rl with "
                                   "the new encoder: SAC sees one encoder's contexts at a time")
-    bootstrap_context: str = _opt("next", "the context of V(s', .) in the TD target: next (c', the paper's) or "
-                                  "current (c, as PEARL's one z for s and s'; on reach it slowed learning, "
-                                  "docs/results/suite/reach)", choices=("next", "current"))
+    bootstrap_context: str = _opt("next", "the context of V(s', .) in the TD target: next (c', the paper's); "
+                                  "current (c, as PEARL's one z for s and s': at an episode's first step c' already "
+                                  "names the task the empty window did not, and the task's whole spread of values "
+                                  "lands in that one target); start (c at an episode's first step, c' elsewhere)",
+                                  choices=("next", "current", "start"))
     refresh_budget: float = _opt(16.0, "with refresh_contexts: skip an encoder burst whose refresh would take the "
                                  "stored steps refreshed so far above this many per env step (bounds the "
                                  "refresh's cost, quadratic in a long run's length otherwise; at the default "
@@ -208,6 +211,9 @@ class Config:
                 errors.append(f"alpha={self.alpha}: autotune_alpha needs an initial alpha > 0")
             if self.recompute_context and self.context_mode != "window":
                 errors.append("recompute_context=True: needs context_mode=window")
+            if self.bootstrap_context == "start" and self.beta_critic > 0:
+                errors.append("bootstrap_context=start: not with beta_critic > 0 (the encoder's critic term "
+                              "reads windows, which do not say where their episode starts); use next or current")
             if self.compile and self.sac_update != "fused":
                 errors.append("compile=True: compiles the fused update; needs sac_update=fused")
             if self.encoder_objective == "reward" and self.anchors != "last":
