@@ -21,5 +21,5 @@ variants:
   beta-critic-1: {beta_critic: 1.0, seeds: [1]}
   bootstrap-current: {bootstrap_context: current}
   # c at an episode's first step only (where the window is empty), c' elsewhere
-  bootstrap-start: {bootstrap_context: start, seeds: [1]}
+  bootstrap-start: {bootstrap_context: start}
 scale: 1.0
