@@ -67,9 +67,8 @@ def table(found: list[dict]) -> str:
     lines = ["| " + " | ".join(head) + " |", "|" + " --- |" * len(head)]
     for r in found:
         cells = [r["env"], r["variant"], str(r["seeds"])]
-        cells += [f"{r[k]:.3g}" for k in head[3:6]]
-        cells += ["-" if r[k] is None else f"{r[k]:.3g}" for k in head[6:8]]
-        cells += [f"{r[k]:.2f}" for k in head[8:]]
+        cells += ["-" if r[k] is None else f"{r[k]:.2f}" if k.startswith("entropy") else f"{r[k]:.3g}"
+                  for k in head[3:]]
         lines.append("| " + " | ".join(cells) + " |")
     return "\n".join(lines)
 

@@ -1,6 +1,7 @@
 """Where a run's critic misses its TD targets: the mean squared TD error over D_rl's recent transitions, by the
 step of the episode, and with V(s', .) taking the stored c' (`bootstrap_context=next`), or c in its place
-(`current`); the run's own is marked (trained).
+(`current`); the run's own is marked (trained). A `start` run trained on c at an episode's first step and on c'
+at every other: read its step-0 row in the c column, the rest in the c' one.
 
     python scripts/td_errors.py RUN [RUN ...] [--recent 20000] [--samples 8192]
 

@@ -154,7 +154,7 @@ class Agent:
         b = self.rl_buffer.batch(slots)
         arrays = [self._tensor(x) for x in (b.context, b.obs, b.act, b.rew, b.next_context, b.next_obs,
                                             b.terminated)]
-        bootstrap = self.config.bootstrap_context
+        bootstrap, starts = self.config.bootstrap_context, None
         if bootstrap == "start" and self.context_buffer is not None:  # the slots of an episode's first step
             starts = self._tensor(self.context_buffer.offset[slots] == 0).bool()[..., None]
         stats = []
@@ -164,7 +164,7 @@ class Agent:
                 batch.context, batch.next_context = self.recompute_contexts(slots[i])
             if bootstrap == "current":
                 batch.next_context = batch.context  # V(s', c): one context for both ends of the backup
-            elif bootstrap == "start" and self.context_buffer is not None:  # V(s_1, c_0) after an empty window
+            elif starts is not None:  # V(s_1, c_0) after an empty window, V(s', c') elsewhere
                 batch.next_context = torch.where(starts[i], batch.context, batch.next_context)
             stats.append(self._sac_update(batch))
         return stats

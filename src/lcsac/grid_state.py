@@ -64,11 +64,11 @@ def config_mismatch(meta: dict | None, config: Config) -> str | None:
     """Why the run whose checkpoint `meta` is is not the grid's run (its checkpoint was made with other
     fields: a default or the experiment file changed since), or None. Only steps, device and threads may
     differ."""
-    from lcsac.trainer import RESUMABLE_CHANGES, config_changes
+    from lcsac.trainer import config_changes
 
     if meta is None:
         return None
-    changes = config_changes(Config.from_dict(meta["config"], saved=True), config, RESUMABLE_CHANGES)
+    changes = config_changes(Config.from_dict(meta["config"], saved=True), config)
     if not changes:
         return None
     differ = "; ".join(f"{k}: run {v!r}, grid {x!r}" for k, (v, x) in changes.items())
