@@ -5,8 +5,10 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import torch
 
 from lcsac.cli import main
+from lcsac.trainer import LCSAC
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -84,3 +86,25 @@ def test_critic_error_reads_each_stretch_of_the_runs_and_sets_it_against_the_ora
     assert found["LC-SAC"]["x oracle"] == pytest.approx(6.0) and found["LC-SAC"]["x SAC"] == pytest.approx(3.0)
     assert found["LC-SAC"]["entropy last 10%"] == pytest.approx(0.5)
     assert "| env | LC-SAC | 2 | 15 | 30 | 57 | 6 | 3 | 0.50 |" in module.table(list(found.values()))
+
+
+def test_td_errors_average_to_the_critic_loss_and_its_rows_cover_the_sample(tmp_path: Path, capsys):
+    run = tmp_path / "lcsac"
+    fields = ["max_episode_steps=20", "update_start=100", "eval_every=1000", "hidden_sizes=[16,16]", "threads=1"]
+    assert main(["train", "--algo", "lcsac", "--env", "lcsac/PointGoal-v0", "--steps", "200", "--out", str(run),
+                 *[a for f in fields for a in ("--set", f)]]) == 0
+    module = script("td_errors")
+    agent = LCSAC.load(run, resume=True).agent
+    b = agent.rl_buffer.batch(np.arange(64))
+    torch.manual_seed(0)  # the same a' ~ π(·|s', c') for both
+    per_transition = module.td_errors(agent, b, b.next_context)
+    torch.manual_seed(0)
+    t = agent._tensor
+    loss = agent.sac.critic_loss(t(b.obs), t(b.context), t(b.act), t(b.rew), t(b.next_obs), t(b.next_context),
+                                 t(b.terminated))
+    assert per_transition.shape == (64,) and per_transition.mean() == pytest.approx(loss.item(), rel=1e-5)
+    module.report(run, recent=200, samples=50)
+    out = capsys.readouterr().out
+    assert "with c' (trained)" in out  # bootstrap_context=next, the default
+    rows = [line.split(" | ") for line in out.splitlines() if line[:3].strip()[:1].isdigit()]
+    assert [r[0].strip() for r in rows] == ["0-0", "1-19"] and sum(int(r[1]) for r in rows) == 50
