@@ -116,3 +116,30 @@ def test_bootstrap_context_picks_the_context_of_the_td_targets_next_state(tiny, 
     assert starts > 0  # the draws hold episode starts, where "start" takes c
     if bootstrap == "start":  # ... and steps after them, where it takes c' (checked row by row above)
         assert starts < sum(len(b.obs) for b in seen)
+
+
+@pytest.mark.parametrize("mode", ["window", "episode"])
+def test_bootstrap_start_holds_in_the_encoders_critic_term(tiny, mode):
+    # beta_critic's L_critic on D_c's windows takes c in V(s', .) at an episode's first step, c' elsewhere
+    model = LCSAC(tiny(update_start=10_000, steps=300, eval_every=10_000, context_mode=mode, beta_critic=0.5))
+    model.learn()
+    agent = model.agent
+    windows = agent.context_buffer.sample_windows(256, np.random.default_rng(0), agent.config.window,
+                                                  agent.objective.ahead, mode)
+    first = torch.as_tensor(windows.first)
+    assert 0 < int(first.sum()) < len(first)
+    seen = {}
+
+    def capture(obs, context, act, rew, next_obs, next_context, terminated):
+        seen[agent.config.bootstrap_context] = (context.detach(), next_context)
+        raise InterruptedError  # before the step: both calls see the same encoder
+
+    agent.sac.critic_loss = capture
+    for bootstrap in ("start", "next"):
+        agent.config.bootstrap_context = bootstrap
+        with pytest.raises(InterruptedError):
+            agent.update_encoder(windows)
+    (c, start), (_, after) = seen["start"], seen["next"]
+    torch.testing.assert_close(start[first], c[first])
+    torch.testing.assert_close(start[~first], after[~first])
+    assert not torch.allclose(after[first], c[first])  # c' differs from c there: the choice is seen

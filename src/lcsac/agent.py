@@ -285,6 +285,8 @@ class Agent:
                     c_next = encoder.heads(self._recurrent(seq[:, 1 : length + 1])[:, -1]).mu
                 else:
                     c_next = encoder.heads(h[rows, anchor + 1]).mu
+                if cfg.bootstrap_context == "start":  # c at an episode's first step, as in update_rl
+                    c_next = torch.where(self._tensor(windows.first).bool()[:, None], c_t.detach(), c_next)
             b = [self._tensor(x) for x in (windows.obs, windows.act, windows.rew, windows.next_obs,
                                            windows.terminated.astype(np.float32))]
             loss_critic = self.sac.critic_loss(b[0], c_t, b[1], b[2], b[3], c_next, b[4])

@@ -63,12 +63,14 @@ class WindowBatch:
     valid  [N, L]       a real transition of the sampled transition's episode
     anchor [N]          position whose encoder output is the context c_t of the sampled transition t;
                         the output at position p predicts seq[:, p + k] for k = 1..horizon
+    first  [N]          t is its episode's first step (c_t is the empty window's)
     obs, act, rew, next_obs, terminated: the sampled transition t itself (for the critic term)
     """
 
     seq: np.ndarray
     valid: np.ndarray
     anchor: np.ndarray
+    first: np.ndarray
     obs: np.ndarray
     act: np.ndarray
     rew: np.ndarray
@@ -133,9 +135,10 @@ class ContextBuffer(_Ring):
         # Later steps must belong to the same episode: their offset continues t's offset.
         valid &= self.offset[tslot] == offset[:, None] + rel
         seq = self.transition[tslot] * valid[..., None]
-        return WindowBatch(seq=seq, valid=valid, anchor=anchor, obs=self.transition[slots, : self.obs_dim],
-                           act=self.transition[slots, self.obs_dim : -1], rew=self.transition[slots, -1],
-                           next_obs=self.next_obs[slots], terminated=self.terminated[slots])
+        return WindowBatch(seq=seq, valid=valid, anchor=anchor, first=offset == 0,
+                           obs=self.transition[slots, : self.obs_dim], act=self.transition[slots, self.obs_dim : -1],
+                           rew=self.transition[slots, -1], next_obs=self.next_obs[slots],
+                           terminated=self.terminated[slots])
 
     def sample_windows(self, n: int, rng: np.random.Generator, window: int, horizon: int = 1,
                        mode: str = "window") -> WindowBatch:

@@ -211,9 +211,6 @@ class Config:
                 errors.append(f"alpha={self.alpha}: autotune_alpha needs an initial alpha > 0")
             if self.recompute_context and self.context_mode != "window":
                 errors.append("recompute_context=True: needs context_mode=window")
-            if self.bootstrap_context == "start" and self.beta_critic > 0:
-                errors.append("bootstrap_context=start: not with beta_critic > 0 (the encoder's critic term "
-                              "reads windows, which do not say where their episode starts); use next or current")
             if self.compile and self.sac_update != "fused":
                 errors.append("compile=True: compiles the fused update; needs sac_update=fused")
             if self.encoder_objective == "reward" and self.anchors != "last":
