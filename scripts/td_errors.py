@@ -1,7 +1,6 @@
 """Where a run's critic misses its TD targets: the mean squared TD error over D_rl's recent transitions, by the
 step of the episode, and with V(s', .) taking the stored c' (`bootstrap_context=next`), or c in its place
-(`current`); the run's own is marked (trained). A `start` run trained on c at an episode's first step and on c'
-at every other: read its step-0 row in the c column, the rest in the c' one.
+(`current`); the run's own is marked (trained; a `start` run's c at an episode's first step, c' after it).
 
     python scripts/td_errors.py RUN [RUN ...] [--recent 20000] [--samples 8192]
 
@@ -41,8 +40,9 @@ def report(run: Path, recent: int, samples: int) -> None:
     b = agent.rl_buffer.batch(slots)
     stored = td_errors(agent, b, b.next_context)
     trained = agent.config.bootstrap_context if agent.context_buffer is not None else "next"
-    with_next = "with c'" + (" (trained)" if trained == "next" else "")
-    with_current = "with c" + (" (trained)" if trained == "current" else "")
+    marks = {"next": (" (trained)", ""), "current": ("", " (trained)"),
+             "start": (" (trained after step 0)", " (trained at step 0)")}[trained]
+    with_next, with_current = "with c'" + marks[0], "with c" + marks[1]
     print(f"{run}: step {model.step}, mean squared TD error {with_next} {stored.mean():.2f} "
           f"(median {np.median(stored):.2f})")
     if agent.context_buffer is None:

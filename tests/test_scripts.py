@@ -105,6 +105,8 @@ def test_td_errors_average_to_the_critic_loss_and_its_rows_cover_the_sample(tmp_
     assert per_transition.shape == (64,) and per_transition.mean() == pytest.approx(loss.item(), rel=1e-5)
     module.report(run, recent=200, samples=50)
     out = capsys.readouterr().out
-    assert "with c' (trained)" in out  # bootstrap_context=next, the default
+    trained = {"next": "with c' (trained)", "current": "with c (trained)",
+               "start": "with c (trained at step 0)"}[agent.config.bootstrap_context]
+    assert trained in out
     rows = [line.split(" | ") for line in out.splitlines() if line[:3].strip()[:1].isdigit()]
     assert [r[0].strip() for r in rows] == ["0-0", "1-19"] and sum(int(r[1]) for r in rows) == 50
