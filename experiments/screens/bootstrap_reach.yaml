@@ -2,9 +2,8 @@
 # 150k steps): c in the TD target at an episode's first step only (bootstrap_context=start), which kept
 # cheetah-vel's early running and held the point rows on 5 seeds of 6. Screen 8 found c at every step
 # (current) at success 0 at 50k under the defaults of the time. Today's defaults' seed 0 is the suite's
-# LC-SAC-presquash-1 seed 0 (0.75 at 150k). Seed 0 started at the end of a session (0.55 at 30k, unpublished);
-# with the gear row and plain HalfCheetah, it is what a
-# default needs first.
+# LC-SAC-presquash-1 seed 0 (0.75 at 150k). Seed 0: 1.00 at 150k (40 final episodes 1.00, held-out goals
+# 0.75; docs/results/screens/bootstrap_reach/).
 name: bootstrap_reach
 steps: 150000
 eval_every: 10000
