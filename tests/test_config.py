@@ -81,10 +81,16 @@ def test_context_squash_auto_is_tanh_but_none_for_rsac_and_old_rsac_runs_keep_th
 def test_the_td_targets_context_is_read_by_lcsac_alone():
     from lcsac.trainer import config_changes
 
-    for algo, change in (("lcsac", {"bootstrap_context": ("start", "next")}), ("sac", {}), ("rsac", {})):
-        saved = Config.from_dict({**Config.from_dict({"algo": algo}).saved_dict(), "bootstrap_context": "start"},
+    for algo, change in (("lcsac", {"bootstrap_context": ("current", "start")}), ("sac", {}), ("rsac", {})):
+        saved = Config.from_dict({**Config.from_dict({"algo": algo}).saved_dict(), "bootstrap_context": "current"},
                                  saved=True)
         assert config_changes(saved, Config.from_dict({"algo": algo})) == change
+
+
+def test_the_td_target_takes_c_at_an_episodes_first_step_and_old_runs_keep_taking_c_prime():
+    assert Config().bootstrap_context == "start" and Config.from_dict({"preset": "paper"}).bootstrap_context == "next"
+    before = {k: v for k, v in Config().saved_dict().items() if k != "bootstrap_context"}  # saved before the field
+    assert Config.from_dict(before, saved=True).bootstrap_context == "next"
 
 
 def test_the_hinge_is_on_where_lcsac_has_the_tanh_and_old_runs_keep_running_without_it():

@@ -156,7 +156,7 @@ def test_preset_paper_is_spec_section_1():
                 context_mode="window", context_squash="none", positive="sar", anchors="last", horizon=1,
                 encoder_objective="infonce", beta_critic=0.0, beta_kl=0.0, freeze_encoder=False,
                 recompute_context=False, refresh_contexts=False, history_length=0, eval_every=10_000,
-                context_warmup_updates=0, critic_layer_norm="false",
+                context_warmup_updates=0, critic_layer_norm="false", bootstrap_context="next",
                 eval_episodes=10)
     assert {k: getattr(c, k) for k in spec} == spec
     assert Config.from_dict({"preset": "paper", "window": 7}).window == 7  # explicit fields still win

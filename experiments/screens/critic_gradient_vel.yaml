@@ -18,7 +18,7 @@ seeds: [0, 1]
 base: {algo: lcsac, eval_episodes: 20, checkpoint_every: 25000, max_episode_steps: 200}
 envs: [metarl/cheetah-vel-v5]
 variants:
-  beta-critic-1: {beta_critic: 1.0, seeds: [1]}
+  beta-critic-1: {beta_critic: 1.0, bootstrap_context: next, seeds: [1]}
   bootstrap-current: {bootstrap_context: current}
   # c at an episode's first step only (where the window is empty), c' elsewhere
   bootstrap-start: {bootstrap_context: start}

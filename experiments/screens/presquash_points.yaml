@@ -7,7 +7,8 @@ name: presquash_points
 steps: 50000
 eval_every: 2000
 seeds: 2
-base: {algo: lcsac, eval_episodes: 20, checkpoint_every: 10000}
+# bootstrap_context: next: c' in every TD target, as these runs were made before start became the default (screen 15)
+base: {bootstrap_context: next, algo: lcsac, eval_episodes: 20, checkpoint_every: 10000}
 envs:
   - lcsac/PointGoal-v0
   - lcsac/PointDynamics-v0

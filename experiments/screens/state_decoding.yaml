@@ -9,7 +9,8 @@ eval_every: 2000
 seeds: 2
 # the defaults these runs were made with, before the state floor, standardized targets, the LayerNorm
 # critic and the hinge became defaults (screens 8, 9, 14)
-base: {algo: lcsac, eval_episodes: 20, checkpoint_every: 10000, state_var_floor: 0.0, state_targets: raw,
+# bootstrap_context: next: c' in every TD target, as these runs were made before start became the default (screen 15)
+base: {bootstrap_context: next, algo: lcsac, eval_episodes: 20, checkpoint_every: 10000, state_var_floor: 0.0, state_targets: raw,
        critic_layer_norm: "false", beta_presquash: 0.0}
 envs:
   - lcsac/PointDynamics-v0?every=25

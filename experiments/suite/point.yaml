@@ -10,8 +10,9 @@ name: suite_point
 steps: 50000
 eval_every: 2000
 seeds: 5
-# beta_presquash: 0.0: the hinge off, as these runs were made before it became LC-SAC's default (screen 14)
-base: {beta_presquash: 0.0, eval_episodes: 20, checkpoint_every: 10000}
+# beta_presquash: 0.0, bootstrap_context: next: the hinge off and c' in every TD target, as these runs were
+# made before each became LC-SAC's default (screens 14, 15)
+base: {beta_presquash: 0.0, bootstrap_context: next, eval_episodes: 20, checkpoint_every: 10000}
 envs:
   - lcsac/PointDynamics-v0
   - lcsac/PointDynamics-v0?every=25

@@ -49,7 +49,7 @@ PAPER = {
 PRESETS: dict[str, dict[str, Any]] = {"lcsac": {}, "paper": PAPER}
 # Fields whose default changed after they were added: the value a run saved before they existed ran with.
 LEGACY = {"beta_state": 0.0, "state_var_floor": 0.0, "state_targets": "raw", "critic_layer_norm": "false",
-          "beta_presquash": 0.0}
+          "beta_presquash": 0.0, "bootstrap_context": "next"}
 # Fields read only where another setting asks for them: field -> the property that says whether a config reads
 # it. Two configs that differ in such a field where neither reads it make the same run (`config_changes`).
 READ_WHERE = {"beta_state": "decodes_rewards", "state_var_floor": "decodes_states", "state_targets": "decodes_states",
@@ -138,11 +138,11 @@ class Config:
                                    "(window mode; the paper found it unstable, so off by default)")
     refresh_contexts: bool = _opt(True, "after every encoder burst recompute every c, c' stored in D_rl with "
                                   "the new encoder: SAC sees one encoder's contexts at a time")
-    bootstrap_context: str = _opt("next", "the context of V(s', .) in the TD target: next (c', the paper's); "
-                                  "current (c, as PEARL's one z for s and s': at an episode's first step c' already "
-                                  "names the task the empty window did not, and the task's whole spread of values "
-                                  "lands in that one target); start (c at an episode's first step, c' elsewhere)",
-                                  choices=("next", "current", "start"))
+    bootstrap_context: str = _opt("start", "the context of V(s', .) in the TD target: start (c at an episode's "
+                                  "first step, c' elsewhere: at the first step c' already names the task the empty "
+                                  "window did not, and the task's whole spread of values lands in that one target); "
+                                  "next (c' at every step, the paper's); current (c at every step, as PEARL's one z "
+                                  "for s and s')", choices=("start", "next", "current"))
     refresh_budget: float = _opt(16.0, "with refresh_contexts: skip an encoder burst whose refresh would take the "
                                  "stored steps refreshed so far above this many per env step (bounds the "
                                  "refresh's cost, quadratic in a long run's length otherwise; at the default "

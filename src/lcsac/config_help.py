@@ -47,6 +47,12 @@ DEPARTURES: dict[str, str] = {
                         "(screen 3)",
     "context_squash": "unbounded contexts make SAC diverge on PointGoal (|c| ~ 16 after one burst); auto is none "
                       "for rsac: its tanh head died on cheetah-vel (saturated 1.0 by 9k steps, seed 1)",
+    "bootstrap_context": "at an episode's first step the window is empty and c' already names the task, so the "
+                         "task's whole spread of values lands in that one target: cheetah-vel's TD error 12-20 (SAC, "
+                         "the oracle 1.1-1.8), -155, -92 at 300k; with c there 3, and -69, -50 (the oracle -68, "
+                         "-54: 98 % of the gap against 45 %); the point rows level or ahead on 5 seeds of 6; "
+                         "reach seed 0 success 1.00 at 150k against 0.75; the gear row seed 0 1528 against 1452 "
+                         "(screen 15)",
     "beta_presquash": "the defaults' contexts ended saturated on cheetah-vel (0.60), plain HalfCheetah (0.66, 0.60) "
                       "and the gear row (1.0, dead from the warm-up); with the hinge 0.00 on every seed, the return "
                       "level (cheetah-vel -155, -92 against -157, -82; gear 1452, 1742 against 1467, 1726; the point "

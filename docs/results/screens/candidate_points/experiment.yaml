@@ -6,8 +6,9 @@ name: candidate_points
 steps: 50000
 eval_every: 2000
 seeds: 1
-# beta_presquash: 0.0: the hinge off, as these runs were made before it became LC-SAC's default (screen 14)
-base: {beta_presquash: 0.0, algo: lcsac, eval_episodes: 20, checkpoint_every: 10000}
+# beta_presquash: 0.0, bootstrap_context: next: the hinge off and c' in every TD target, as these runs were
+# made before each became LC-SAC's default (screens 14, 15)
+base: {beta_presquash: 0.0, bootstrap_context: next, algo: lcsac, eval_episodes: 20, checkpoint_every: 10000}
 envs:
   - lcsac/PointGoal-v0
   - lcsac/PointDynamics-v0

@@ -6,8 +6,9 @@ name: critic_norm_vel
 steps: 300000
 eval_every: 10000
 seeds: 1
-# beta_presquash: 0.0: the hinge off, as these runs were made before it became LC-SAC's default (screen 14)
-base: {beta_presquash: 0.0, algo: lcsac, eval_episodes: 20, checkpoint_every: 25000, max_episode_steps: 200}
+# beta_presquash: 0.0, bootstrap_context: next: the hinge off and c' in every TD target, as these runs were
+# made before each became LC-SAC's default (screens 14, 15)
+base: {beta_presquash: 0.0, bootstrap_context: next, algo: lcsac, eval_episodes: 20, checkpoint_every: 25000, max_episode_steps: 200}
 envs: [metarl/cheetah-vel-v5]
 variants:
   ln-first: {critic_layer_norm: first, seeds: 2}  # seed 1: does it learn to run on another seed?

@@ -3,6 +3,7 @@ steps: 50000
 eval_every: 2000
 seeds: 2
 base:
+  bootstrap_context: next
   algo: lcsac
   eval_episodes: 20
   checkpoint_every: 10000

@@ -9,8 +9,9 @@ steps: 50000
 eval_every: 10000
 seeds: 1
 # the defaults these runs were made with, before standardized targets and the LayerNorm critic became them
-# beta_presquash: 0.0: the hinge off, as these runs were made before it became LC-SAC's default (screen 14)
-base: {beta_presquash: 0.0, algo: lcsac, eval_episodes: 20, checkpoint_every: 10000, state_targets: raw, critic_layer_norm: "false"}
+# beta_presquash: 0.0, bootstrap_context: next: the hinge off and c' in every TD target, as these runs were
+# made before each became LC-SAC's default (screens 14, 15)
+base: {beta_presquash: 0.0, bootstrap_context: next, algo: lcsac, eval_episodes: 20, checkpoint_every: 10000, state_targets: raw, critic_layer_norm: "false"}
 envs: ["metaworld/reach-v3-10?object=fixed"]
 variants:
   encoder-ema: {encoder_ema: 0.002}        # SAC sees a slowly moving encoder's contexts, not a jump per burst

@@ -4,8 +4,9 @@ name: suite_cheetah_vel
 steps: 300000
 eval_every: 10000
 seeds: 3
-# beta_presquash: 0.0: the hinge off, as these runs were made before it became LC-SAC's default (screen 14)
-base: {beta_presquash: 0.0, eval_episodes: 20, checkpoint_every: 25000, max_episode_steps: 200}
+# beta_presquash: 0.0, bootstrap_context: next: the hinge off and c' in every TD target, as these runs were
+# made before each became LC-SAC's default (screens 14, 15)
+base: {beta_presquash: 0.0, bootstrap_context: next, eval_episodes: 20, checkpoint_every: 25000, max_episode_steps: 200}
 envs: [metarl/cheetah-vel-v5]
 variants:
   oracle: {algo: sac, env_options: reveal=true}

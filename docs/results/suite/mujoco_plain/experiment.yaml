@@ -4,8 +4,9 @@ name: suite_mujoco_plain
 steps: 200000
 eval_every: 10000
 seeds: 5   # HalfCheetah-v5 ran seeds 0-4 (bimodal: 3 seeds could not tell 0.77x from level); Hopper-v5 seeds 0-2
-# beta_presquash: 0.0: the hinge off, as these runs were made before it became LC-SAC's default (screen 14)
-base: {beta_presquash: 0.0, eval_episodes: 10, checkpoint_every: 25000}
+# beta_presquash: 0.0, bootstrap_context: next: the hinge off and c' in every TD target, as these runs were
+# made before each became LC-SAC's default (screens 14, 15)
+base: {beta_presquash: 0.0, bootstrap_context: next, eval_episodes: 10, checkpoint_every: 25000}
 envs: [HalfCheetah-v5, Hopper-v5]
 variants:
   SAC: {algo: sac}
