@@ -3,7 +3,7 @@
 # cheetah-vel's early running and held the point rows on 5 seeds of 6. Screen 8 found c at every step
 # (current) at success 0 at 50k under the defaults of the time. Today's defaults' seed 0 is the suite's
 # LC-SAC-presquash-1 seed 0 (0.75 at 150k). Seed 0: 1.00 at 150k (40 final episodes 1.00, held-out goals
-# 0.75; docs/results/screens/bootstrap_reach/).
+# 0.75; seed 1: 0.75, 0.675, 0.725; docs/results/screens/bootstrap_reach/).
 name: bootstrap_reach
 steps: 150000
 eval_every: 10000
