@@ -15,5 +15,6 @@ envs:
 variants:
   bootstrap-current: {bootstrap_context: current}
   # c at an episode's first step only (where the window is empty), c' elsewhere
-  bootstrap-start: {bootstrap_context: start}
+  # (seeds 2-4 on PointGoal after it became the default: the issue's guard, a 5-seed mean >= -11)
+  bootstrap-start: {bootstrap_context: start, seeds: 5}
 scale: 1.0
