@@ -20,9 +20,10 @@ def script(name: str):
     return module
 
 
-def train(out: Path, env: str) -> Path:
-    fields = ["max_episode_steps=20", "update_start=1000", "eval_every=1000", "hidden_sizes=[16,16]", "threads=1"]
-    assert main(["train", "--algo", "sac", "--env", env, "--steps", "60", "--out", str(out),
+def train(out: Path, env: str, algo: str = "sac", steps: int = 60, update_start: int = 1000) -> Path:
+    fields = ["max_episode_steps=20", f"update_start={update_start}", "eval_every=1000", "hidden_sizes=[16,16]",
+              "threads=1"]
+    assert main(["train", "--algo", algo, "--env", env, "--steps", str(steps), "--out", str(out),
                  *[a for f in fields for a in ("--set", f)]]) == 0
     return out
 
@@ -89,10 +90,7 @@ def test_critic_error_reads_each_stretch_of_the_runs_and_sets_it_against_the_ora
 
 
 def test_td_errors_average_to_the_critic_loss_and_its_rows_cover_the_sample(tmp_path: Path, capsys):
-    run = tmp_path / "lcsac"
-    fields = ["max_episode_steps=20", "update_start=100", "eval_every=1000", "hidden_sizes=[16,16]", "threads=1"]
-    assert main(["train", "--algo", "lcsac", "--env", "lcsac/PointGoal-v0", "--steps", "200", "--out", str(run),
-                 *[a for f in fields for a in ("--set", f)]]) == 0
+    run = train(tmp_path / "lcsac", "lcsac/PointGoal-v0", algo="lcsac", steps=200, update_start=100)
     module = script("td_errors")
     agent = LCSAC.load(run, resume=True).agent
     b = agent.rl_buffer.batch(np.arange(64))

@@ -35,7 +35,6 @@ def check_annotations(cls: type) -> None:
         raise TypeError(f"{cls.__name__}: no validator for {', '.join(unknown)}; known: {', '.join(FIELD_TYPES)}")
 
 
-
 def coerce(f: dataclasses.Field, raw: Any) -> Any:
     """Gentle conversions users expect: 1e6 for an int field, '3e-4' for a float, a scalar for a list."""
     if f.type == "int" and isinstance(raw, float) and raw.is_integer():
