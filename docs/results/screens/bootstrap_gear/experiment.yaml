@@ -5,7 +5,7 @@
 name: bootstrap_gear
 steps: 200000
 eval_every: 10000
-seeds: [0]
+seeds: [0, 1, 2]
 base: {algo: lcsac, eval_episodes: 10, checkpoint_every: 20000}
 envs: ["nonstationary/HalfCheetah-v5?params=gear&scale=0.1:1"]
 variants:

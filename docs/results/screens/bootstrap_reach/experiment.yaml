@@ -7,7 +7,7 @@
 name: bootstrap_reach
 steps: 150000
 eval_every: 10000
-seeds: [0, 1]
+seeds: [0, 1, 2]
 base: {algo: lcsac, eval_episodes: 20, checkpoint_every: 25000}
 envs: ["metaworld/reach-v3-10?object=fixed"]
 variants:

@@ -21,5 +21,5 @@ variants:
   beta-critic-1: {beta_critic: 1.0, bootstrap_context: next, seeds: [1]}
   bootstrap-current: {bootstrap_context: current}
   # c at an episode's first step only (where the window is empty), c' elsewhere
-  bootstrap-start: {bootstrap_context: start}
+  bootstrap-start: {bootstrap_context: start, seeds: [0, 1, 2]}
 scale: 1.0
