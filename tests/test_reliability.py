@@ -146,6 +146,21 @@ def test_nan_observation_stops_the_run_naming_step_and_quantity(tiny, tmp_path):
     assert LCSAC.load(tmp_path / "run", resume=True).step == 300
 
 
+def test_eval_of_a_run_stopped_early_says_so(tiny, tmp_path, capsys):
+    model = LCSAC(tiny(steps=1000, checkpoint_every=100))
+    model.env = NaNAfter(model.env, at=333)
+    with pytest.raises(TrainingError):
+        model.learn(out=tmp_path / "run")
+    capsys.readouterr()
+    assert main(["eval", str(tmp_path / "run"), "--episodes", "1"]) == 0
+    assert "stopped at step 300 of 1000" in capsys.readouterr().err
+    finished = tmp_path / "finished"
+    LCSAC(tiny(steps=100)).learn(out=finished)
+    capsys.readouterr()
+    assert main(["eval", str(finished), "--episodes", "1"]) == 0
+    assert "stopped at step" not in capsys.readouterr().err
+
+
 def test_nan_loss_stops_the_run(tiny, tmp_path):
     model = LCSAC(tiny(steps=1000, checkpoint_every=200, update_start=100))
     real = model.agent.update_rl

@@ -18,6 +18,9 @@ def load_for_eval(args: argparse.Namespace) -> LCSAC:
     from lcsac.evaluation import make_eval_env
 
     model = LCSAC.load(args.run_dir, device=args.device)
+    if model.step < model.config.steps:  # a run stopped early, still going, or a stray copy: say so
+        print(f"lcsac: {args.run_dir} stopped at step {model.step} of {model.config.steps}: this is its last "
+              f"checkpoint, not a finished run", file=sys.stderr)
     if args.env:
         own, env = model.eval_env, make_eval_env(model.config, args.env)
         if (env.observation_space.shape, env.action_space.shape) != (own.observation_space.shape,
