@@ -253,13 +253,16 @@ def _sigterm_as_interrupt(signum, frame):
 def run_local(runs: list[Run], out: Path, workers: int, cores: int, progress: bool | None = None) -> dict[str, int]:
     """Run the grid `workers` at a time in local processes, each with cores // workers torch threads.
 
-    Ctrl-C (or SIGTERM) stops the grid: runs not started are cancelled, runs in progress finish their
-    episode and checkpoint (a second Ctrl-C stops them at once); they count as `stopped` and the next
-    `lcsac run` resumes them."""
+    Ctrl-C (SIGINT, even where it was inherited ignored) or SIGTERM stops the grid: runs not started are
+    cancelled, runs in progress finish their episode and checkpoint (a second Ctrl-C stops them at once);
+    they count as `stopped` and the next `lcsac run` resumes them."""
     threads = max(1, cores // workers)
     todo, counts, bar = _plan(runs, out, progress)
     ctx = multiprocessing.get_context("spawn")
-    previous, stop = signal.signal(signal.SIGTERM, _sigterm_as_interrupt), ctx.Event()
+    # SIGINT too, explicitly: a runner started in a script's background (`nohup lcsac run ... &`) inherits
+    # SIGINT ignored, and `kill -INT` must stop it as it stops `lcsac train`
+    stop = ctx.Event()
+    previous = {s: signal.signal(s, _sigterm_as_interrupt) for s in (signal.SIGINT, signal.SIGTERM)}
     try:
         with concurrent.futures.ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=_init_worker,
                                                     initargs=(stop,)) as pool:
@@ -276,7 +279,8 @@ def run_local(runs: list[Run], out: Path, workers: int, cores: int, progress: bo
                 for future in done:
                     _count(counts, out, futures[future], _result(future), bar)
     finally:
-        signal.signal(signal.SIGTERM, previous)
+        for s, handler in previous.items():
+            signal.signal(s, handler)
         bar.close()
     return counts
 
