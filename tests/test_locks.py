@@ -168,7 +168,9 @@ def test_status_of_a_results_directory(tiny, tmp_path, capsys):
     meta.write_text(json.dumps({**json.loads(meta.read_text()), "complete": False}))
     record_failure(env / "failed" / "seed0", RuntimeError("it broke\nTrainingError: step 7: non-finite loss_q"))
     (env / "running" / "seed0").mkdir(parents=True)
-    (env / "running" / "seed0" / "config.yaml").write_text("algo: sac\n")
+    (env / "running" / "seed0" / "config.yaml").write_text("algo: sac\nsteps: 10000\n")
+    # steps_per_s is the step over the training seconds: 10 s at step 1000, 40 s at 2000 (a slower stretch)
+    (env / "running" / "seed0" / "train.csv").write_text("step,loss_q,steps_per_s\n1000,,100\n2000,0.5,50\n")
     sleeper = subprocess.Popen([sys.executable, "-c", "import time; time.sleep(60)"])
     try:
         write_lock(env / "running" / "seed0", pid=sleeper.pid, started=lock._start_time(sleeper.pid))
@@ -185,7 +187,11 @@ def test_status_of_a_results_directory(tiny, tmp_path, capsys):
     assert rows["env/failed/seed0"]["error"] == "TrainingError: step 7: non-finite loss_q"
     assert rows["env/running/seed0"]["state"] == "running"
     assert f"pid {sleeper.pid}" in rows["env/running/seed0"]["holder"]
+    # the rate of the last stretch, 1000 steps in 30 s, not the run's mean (50/s): 8000 steps left take 240 s
+    assert {k: rows["env/running/seed0"][k] for k in ("logged_step", "steps", "steps_per_s", "eta_s")} == {
+        "logged_step": 2000, "steps": 10000, "steps_per_s": 33.33, "eta_s": 240}
     assert len(table.splitlines()) == 4 and "checkpoint at step 50" in table
+    assert "step 2,000 of 10,000, 33 steps/s lately, about 4 min left" in table
 
 
 def test_a_grid_worker_waits_out_a_foreign_hosts_lock_until_its_heartbeat_is_stale(tmp_path, monkeypatch):
@@ -247,9 +253,14 @@ def test_a_killed_grid_worker_is_reported_and_the_rerun_resumes_it(tmp_path):
 def test_ctrl_c_stops_the_grid_with_checkpoints_and_the_rerun_resumes(tmp_path):
     """SIGINT to the runner (the terminal's Ctrl-C reaches it alone: workers leave its process group): runs
     not started are cancelled, the run in progress checkpoints at an episode end, exit 130; run again,
-    everything completes."""
+    everything completes. The runner starts with SIGINT ignored, as a script's background job (`nohup lcsac
+    run ... &`) inherits it: `kill -INT` stops it all the same, as it stops `lcsac train`."""
+    def as_a_background_job() -> None:
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
+
     runner, args, out, first = start_sac_grid(tmp_path, "stopped", 3, 1000, 500, GRID_BASE,
-                                              stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+                                              stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                                              preexec_fn=as_a_background_job)
     worker = lock.read_holder(first)["pid"]
     runner.send_signal(signal.SIGINT)
     outs, err = runner.communicate(timeout=120)

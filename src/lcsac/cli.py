@@ -303,10 +303,17 @@ def _status(args: argparse.Namespace) -> int:
     for row in rows:
         detail = {"partial": f"checkpoint at step {row.get('step')}", "complete": f"step {row.get('step')}",
                   "failed": row.get("error", ""), "running": f"held by {row.get('holder', '?')}"
-                  + (f", checkpoint at step {row['step']}" if row.get("step") is not None else ""),
+                  + (f", checkpoint at step {row['step']}" if row.get("step") is not None else "")
+                  + (f"; step {row['logged_step']:,} of {row['steps']:,}, {row['steps_per_s']:.0f} steps/s "
+                     f"lately, about {_duration(row['eta_s'])} left" if "eta_s" in row else ""),
                   "new": ""}[row["state"]]
         print(f"{row['run']:<60} {row['state']:<9} {detail}")
     return 0
+
+
+def _duration(seconds: float) -> str:
+    minutes = round(seconds / 60)
+    return f"{seconds:.0f} s" if seconds < 90 else f"{minutes} min" if minutes < 90 else f"{minutes / 60:.1f} h"
 
 
 def _figure(args: argparse.Namespace):

@@ -10,8 +10,11 @@ import time
 import traceback
 from pathlib import Path
 
+import yaml
+
 from lcsac import lock, run_files
 from lcsac.config import Config
+from lcsac.plotting import read_eval
 
 
 def checkpoint_meta(run_dir: Path) -> dict | None:
@@ -38,19 +41,40 @@ def shorter(meta: dict | None, config: Config) -> bool:
 
 def run_status(run_dir: Path) -> dict:
     """What `lcsac status` prints of one run: state (complete, partial, failed, running, new), the last
-    checkpointed step, the error of a failed run, the lock's holder of a running one."""
+    checkpointed step, the error of a failed run, the lock's holder and `progress` of a running one."""
     meta = checkpoint_meta(run_dir)
     state = state_of(meta)
     row: dict = {"step": None if meta is None else meta.get("step")}
     holder = lock.read_holder(run_dir)
     failed = run_dir / run_files.FAILED
     if holder is not None and lock.holder_is_live(holder):
-        row.update(state="running", holder=lock.describe(holder))
+        row.update(state="running", holder=lock.describe(holder), **progress(run_dir))
     elif state != "complete" and failed.exists():
         row.update(state="failed", error=json.loads(failed.read_text()).get("error", "?"))
     else:
         row["state"] = state
     return row
+
+
+def progress(run_dir: Path, rows: int = 10) -> dict:
+    """How far a run that trains has got: its last logged step (train.csv) against its `steps`, the rate over
+    its last `rows` log rows (steps per training second; the first steps, before learning starts, are
+    far faster than the rest) and the seconds left at that rate. Empty before its second row."""
+    try:
+        steps = int(yaml.safe_load((run_dir / run_files.CONFIG).read_text())["steps"])
+        logged, rates = read_eval(run_dir / run_files.TRAIN, "steps_per_s")
+    except (OSError, KeyError, TypeError, ValueError, yaml.YAMLError):
+        return {}
+    if len(logged) < 2:
+        return {}
+    k = max(len(logged) - rows - 1, 0)
+    first, last = int(logged[k]), int(logged[-1])
+    wall = last / float(rates[-1]) - first / float(rates[k])  # steps_per_s: the step over the training seconds
+    if last <= first or wall <= 0:
+        return {}
+    rate = (last - first) / wall
+    return {"logged_step": last, "steps": steps, "steps_per_s": round(rate, 2),
+            "eta_s": round(max(steps - last, 0) / rate)}
 
 
 def grid_status(directory: Path) -> list[dict]:
