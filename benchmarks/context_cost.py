@@ -28,6 +28,10 @@ RUNS = {
     "lcsac-ln-all": {"algo": "lcsac", "critic_layer_norm": "true"},
     "lcsac-ln-autotune": {"algo": "lcsac", "critic_layer_norm": "true", "autotune_alpha": True},
     "lcsac-paper": {"algo": "lcsac", "preset": "paper"},
+    # screens/cost_levers.yaml's levers on the encoder's share: half the updates per burst, half the windows
+    "lcsac-updates-0.05": {"algo": "lcsac", "context_updates_per_step": 0.05},
+    "lcsac-batch-64": {"algo": "lcsac", "context_batch_size": 64},
+    "lcsac-both": {"algo": "lcsac", "context_updates_per_step": 0.05, "context_batch_size": 64},
     "rsac": {"algo": "rsac"},
     "rsac-separate": {"algo": "rsac", "critic_encoder": "separate"},
 }

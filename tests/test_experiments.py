@@ -24,11 +24,11 @@ def test_every_experiment_file_expands_to_the_runs_it_names():
                 "suite/reach_fixed": 6 * 3 + 1 + 2 + 2, "suite/cheetah_vel": 5 * 3 + 1 + 1 + 1 + 2 + 2,
                 "suite/cheetah_dynamics": 3 * 3 + 2 + 2 + 2 + 1 + 1, "suite/mujoco_plain": 2 * 2 * 5 + 2,
                 "screens/suite_levers": 2 * 9 * 2, "screens/state_decoding": 3 * 2 * 2, "screens/rsac_design": 3,
-                "screens/cost_levers": 3 * 2 * 2, "screens/critic_norm_reach": 3 * 2, "screens/critic_norm_vel": 5,
+                "screens/cost_levers": 3 * 3 * 2, "screens/critic_norm_reach": 3 * 2, "screens/critic_norm_vel": 5,
                 "screens/presquash_vel": 1, "screens/critic_gradient": 3 * 2 * 2,
                 "screens/presquash_points": 3 * 2, "screens/critic_gradient_vel": 1 + 2 + 3,
                 "screens/bootstrap_points": 3 * (2 + 5), "screens/bootstrap_reach": 3,
-                "screens/bootstrap_gear": 3, "screens/bootstrap_mujoco": 1}
+                "screens/bootstrap_gear": 3, "screens/bootstrap_mujoco": 10}
     for name, count in expected.items():
         runs = experiments.expand(experiments.load(ROOT / "experiments" / f"{name}.yaml"))
         assert len(runs) == count, name
