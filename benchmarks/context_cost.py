@@ -37,6 +37,23 @@ RUNS = {
 }
 
 
+def check_window(runs: dict[str, dict], start: int, steps: int) -> str | None:
+    """Why the timed window (`start`, `start + steps`] would misprice a run, or None: it must hold whole
+    encoder bursts (one every `context_update_every` steps), or the encoder's updates and the refresh are
+    counted at another rate than a run's (4000 steps after 2000 hold the burst at 5000: 1.25x its share)."""
+    from lcsac import Config
+
+    for name, fields in runs.items():
+        cfg = Config.from_dict({**fields, "env": "lcsac/PointGoal-v0"})
+        every = cfg.context_update_every
+        if cfg.algo == "lcsac" and steps % every:
+            bursts = (start + steps) // every - start // every
+            return (f"--steps {steps}: {name} trains its encoder every {every} steps, so {steps} steps after "
+                    f"{start} hold {bursts} burst(s), {bursts * every / steps:.2f}x a run's share; use a "
+                    f"multiple of {every}")
+    return None
+
+
 def started(env: str, fields: dict, start: int, threads: int, steps: int):
     """A model trained through `start` random steps and its first updates (the encoder warm-up burst and a
     SAC burst), evaluation off, set to go on to `start + steps`: the benchmarks' common start."""
@@ -76,6 +93,9 @@ def main() -> None:
 
     common = dict(Config.parse_assignment(text) for text in args.set)
     names = args.only or list(RUNS)
+    problem = check_window({name: {**common, **RUNS[name]} for name in names}, args.start, args.steps)
+    if problem:
+        parser.error(problem)
     best: dict[str, float] = {}
     warmup: dict[str, float] = {}
     ctx = multiprocessing.get_context("spawn")

@@ -20,7 +20,7 @@ import functools
 import multiprocessing
 import time
 
-from context_cost import RUNS, started  # the same runs and the same start as context_cost.py
+from context_cost import RUNS, check_window, started  # the same runs and the same start as context_cost.py
 
 DEFAULT_RUNS = ("sac", "lcsac", "lcsac-ln-all", "lcsac-no-ln")
 PARTS = ("sac updates", "encoder updates", "refresh D_rl", "context in hand", "rest")
@@ -66,6 +66,9 @@ def main() -> None:
 
     common = dict(Config.parse_assignment(text) for text in args.set)
     names = args.only
+    problem = check_window({name: {**common, **RUNS[name]} for name in names}, args.start, args.steps)
+    if problem:
+        parser.error(problem)
     found = {}
     ctx = multiprocessing.get_context("spawn")
     for name in names:  # one at a time, each in a fresh process
