@@ -108,3 +108,18 @@ def test_td_errors_average_to_the_critic_loss_and_its_rows_cover_the_sample(tmp_
     assert trained in out
     rows = [line.split(" | ") for line in out.splitlines() if line[:3].strip()[:1].isdigit()]
     assert [r[0].strip() for r in rows] == ["0-0", "1-19"] and sum(int(r[1]) for r in rows) == 50
+
+
+def test_the_cost_benchmarks_refuse_a_window_that_misprices_the_encoders_bursts():
+    """context_cost.py and cost_breakdown.py time steps start+1 .. start+steps: 4000 after 2000 hold the burst
+    at 5000, 500 updates in 4000 steps where a run does 500 in 5000 (1.25x); whole bursts are a run's share."""
+    spec = importlib.util.spec_from_file_location("context_cost", ROOT / "benchmarks" / "context_cost.py")
+    bench = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(bench)
+    lcsac, sac = {"algo": "lcsac"}, {"algo": "sac"}
+    problem = bench.check_window({"sac": sac, "lcsac": lcsac}, 2000, 4000)
+    assert "lcsac" in problem and "1 burst(s), 1.25x" in problem and "multiple of 5000" in problem
+    assert "2 burst(s), 1.67x" in bench.check_window({"lcsac": lcsac}, 4000, 6000)  # 5000 and 10000 in 6000
+    assert bench.check_window({"sac": sac, "lcsac": lcsac}, 2000, 5000) is None
+    assert bench.check_window({"sac": sac}, 2000, 4000) is None  # no encoder, nothing to misprice
+    assert bench.check_window({"lcsac": {**lcsac, "context_update_every": 2000}}, 2000, 4000) is None
