@@ -5,7 +5,7 @@
 name: bootstrap_mujoco
 steps: 200000
 eval_every: 10000
-seeds: [0, 1, 2, 3, 4]   # HalfCheetah-v5 seed 4 first (read against the hinge's seed 4), then seeds 0-2 (3 not run); Hopper-v5 seeds 0-2,
+seeds: [0, 1, 2, 3, 4]   # HalfCheetah-v5 seed 4 first (read against the hinge's seed 4), then seeds 0-3; Hopper-v5 seeds 0-2,
 # the seeds suite/mujoco_plain.yaml's SAC ran there
 base: {algo: lcsac, eval_episodes: 10, checkpoint_every: 25000}
 envs: [HalfCheetah-v5, Hopper-v5]
