@@ -1,14 +1,12 @@
-# Issue 18's cost target (LC-SAC <= 1.5 x SAC's time per env step): with today's defaults, CPU time per env
-# step on this 2-core machine, one thread, PointDynamics 1.75x, reach 1.56x, cheetah-vel 1.79x, gear row 1.75x
-# on 2026-12-22, 1.37x, 1.37x, 1.87x, 1.86x on 2026-12-23 (README, Performance; the encoder's updates are 0.39-0.45x of SAC's step, benchmarks/cost_breakdown.py).
-# The two config-only levers on the encoder's share,
-# screened in the loop on the three point rows before reach (50k, then metaworld/reach-v3-10?object=fixed
-# at 50k against screen 8's runs): half the encoder updates per burst (250 of every 5000 steps, about
-# -0.16x), or half the windows per update (InfoNCE and the decoders see 64 windows, about -0.12x).
-# Today's defaults' own runs are screens/bootstrap_points.yaml's bootstrap-start seeds 0-1 (the same
-# configuration since screen 15), so they are not run again here. Run so far (2026-12-23): `both` on
-# PointDynamics seed 0, PointGoal seeds 0-1 and every-25 seed 0 (docs/results/screens/cost_levers): it costs
-# return on PointGoal and every-25; the single levers are not run.
+# Issue 18's cost target (LC-SAC <= 1.5 x SAC's time per env step). Priced over whole encoder bursts on a
+# quiet machine (README, Performance, 2026-12-23; the earlier 4000-step tables counted the encoder at 1.25x its
+# share), today's defaults cost PointDynamics 1.56x, reach 1.49x, cheetah-vel 1.44x, the gear row 1.47x; half
+# the encoder updates per burst (250 of every 5000 steps) 1.32-1.48x, half the windows per update (InfoNCE and
+# the decoders see 64) 1.28-1.41x, both 1.20-1.28x. Screened in the loop on the three point rows, 50k, seeds
+# 0-1, against screens/bootstrap_points.yaml's bootstrap-start seeds 0-1 (today's defaults, the same
+# configuration since screen 15, so not run again here; docs/results/screens/README.md): every lever costs
+# PointGoal's return on both seeds, so none is a default. Not run: `both` on seed 1 of the dynamics rows,
+# `context-batch-64` on PointDynamics and on every-25 seed 1.
 name: cost_levers
 steps: 50000
 eval_every: 2000
