@@ -5,7 +5,8 @@
 # the decoders see 64) 1.28-1.41x, both 1.20-1.28x. Screened in the loop on the three point rows, 50k, seeds
 # 0-1, against screens/bootstrap_points.yaml's bootstrap-start seeds 0-1 (today's defaults, the same
 # configuration since screen 15, so not run again here; docs/results/screens/README.md): every lever costs
-# PointGoal's return on both seeds, so none is a default. Not run: `both` on seed 1 of the dynamics rows,
+# PointGoal's return on both seeds, so none is a default (half the updates is level on the two dynamics rows:
+# a task that hides only dynamics can take it). Not run: `both` on seed 1 of the dynamics rows,
 # `context-batch-64` on PointDynamics and on every-25 seed 1.
 name: cost_levers
 steps: 50000
