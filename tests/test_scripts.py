@@ -13,8 +13,8 @@ from lcsac.trainer import LCSAC
 ROOT = Path(__file__).resolve().parents[1]
 
 
-def script(name: str):
-    spec = importlib.util.spec_from_file_location(name, ROOT / "scripts" / f"{name}.py")
+def script(name: str, folder: str = "scripts"):
+    spec = importlib.util.spec_from_file_location(name, ROOT / folder / f"{name}.py")
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
     return module
@@ -113,9 +113,7 @@ def test_td_errors_average_to_the_critic_loss_and_its_rows_cover_the_sample(tmp_
 def test_the_cost_benchmarks_refuse_a_window_that_misprices_the_encoders_bursts():
     """context_cost.py and cost_breakdown.py time steps start+1 .. start+steps: 4000 after 2000 hold the burst
     at 5000, 500 updates in 4000 steps where a run does 500 in 5000 (1.25x); whole bursts are a run's share."""
-    spec = importlib.util.spec_from_file_location("context_cost", ROOT / "benchmarks" / "context_cost.py")
-    bench = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(bench)
+    bench = script("context_cost", "benchmarks")
     lcsac, sac = {"algo": "lcsac"}, {"algo": "sac"}
     problem = bench.check_window({"sac": sac, "lcsac": lcsac}, 2000, 4000)
     assert "lcsac" in problem and "1 burst(s), 1.25x" in problem and "multiple of 5000" in problem

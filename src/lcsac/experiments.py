@@ -246,7 +246,8 @@ def _watch_runner(runner: int, every: float = 1.0) -> None:
             signalled = True
 
 
-def _sigterm_as_interrupt(signum, frame):
+def _raise_interrupt(signum, frame):
+    """SIGINT or SIGTERM to the grid's runner: stop as Ctrl-C does."""
     raise KeyboardInterrupt
 
 
@@ -262,7 +263,7 @@ def run_local(runs: list[Run], out: Path, workers: int, cores: int, progress: bo
     # SIGINT too, explicitly: a runner started in a script's background (`nohup lcsac run ... &`) inherits
     # SIGINT ignored, and `kill -INT` must stop it as it stops `lcsac train`
     stop = ctx.Event()
-    previous = {s: signal.signal(s, _sigterm_as_interrupt) for s in (signal.SIGINT, signal.SIGTERM)}
+    previous = {s: signal.signal(s, _raise_interrupt) for s in (signal.SIGINT, signal.SIGTERM)}
     try:
         with concurrent.futures.ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=_init_worker,
                                                     initargs=(stop,)) as pool:
