@@ -29,5 +29,5 @@ variants:
   # LC-SAC's gain over SAC-ln up to it); with the plain oracle above SAC-ln by 1638 against 1316 the share
   # would otherwise be read against a ceiling the LayerNorm critic may move
   oracle-ln: {algo: sac, env_options: reveal=true, critic_layer_norm: first, seeds: 2}
-  rsac: {algo: rsac, seeds: 1}
+  rsac: {algo: rsac, seeds: 2}
   SAC-history-3: {algo: sac, history_length: 3, seeds: 1}
