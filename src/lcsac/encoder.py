@@ -14,6 +14,8 @@ from dataclasses import dataclass
 import torch
 from torch import Tensor, nn
 
+from lcsac.layers import data_linear
+
 LOG_STD_MIN, LOG_STD_MAX = -20.0, 2.0
 # `beta_presquash` penalises the squash's input beyond ±this (|c| = tanh 2 ≈ 0.96, where tanh' ≈ 0.07): an
 # entry inside costs nothing, so the penalty cannot shrink a live context (an L2 penalty did: with it the
@@ -87,7 +89,7 @@ class ContextEncoder(nn.Module):
         `normalize`, e is first standardised by the statistics of D_c (padding included: the same for both)."""
         if self.normalize:
             transitions = (transitions - self.input_mean) / self.input_std
-        return torch.relu(self.input(transitions))
+        return torch.relu(data_linear(transitions, self.input.weight, self.input.bias))
 
     @torch.no_grad()
     def set_input_statistics(self, transitions: Tensor) -> None:

@@ -185,7 +185,9 @@ class FusedUpdate:
         trunk_grads: list[Tensor] = []
         for k in reversed(range(len(self.trunk))):
             g = relu_backward(g, hs[k])
-            trunk_grads[:0] = [g.t() @ (hs[k - 1] if k > 0 else x), g.sum(0)]
+            # the first layer's input x = [s, c] is narrow: (xᵀ g)ᵀ, not gᵀ x (lcsac.layers says why)
+            weight_grad = g.t() @ hs[k - 1] if k > 0 else (x.t() @ g).t().contiguous()
+            trunk_grads[:0] = [weight_grad, g.sum(0)]
             if k > 0:
                 g = g @ self.trunk[k].weight
         return trunk_grads + head_grads
