@@ -22,7 +22,7 @@ def test_every_experiment_file_expands_to_the_runs_it_names():
                 "fig11_dim_window": 4 * 5, "nonstationary": 4 * 2 * 5, "pointgoal": 9 * 5 + 2 + 3,
                 "metaworld_hidden_goal": 2 * 3 * 3, "suite/point": 2 * (5 * 5 + 2 + 3 + 3 + 2),
                 "suite/reach_fixed": 6 * 3 + 1 + 2 + 2, "suite/cheetah_vel": 5 * 3 + 1 + 1 + 1 + 2 + 2,
-                "suite/cheetah_dynamics": 3 * 3 + 2 + 2 + 2 + 1 + 1, "suite/mujoco_plain": 2 * 2 * 5 + 2,
+                "suite/cheetah_dynamics": 3 * 3 + 2 + 2 + 2 + 2 + 1, "suite/mujoco_plain": 2 * 2 * 5 + 2,
                 "screens/suite_levers": 2 * 9 * 2, "screens/state_decoding": 3 * 2 * 2, "screens/rsac_design": 3,
                 "screens/cost_levers": 3 * 3 * 2, "screens/critic_norm_reach": 3 * 2, "screens/critic_norm_vel": 5,
                 "screens/presquash_vel": 1, "screens/critic_gradient": 3 * 2 * 2,
