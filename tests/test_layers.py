@@ -28,15 +28,14 @@ def test_data_linear_gives_linear_values_and_gradients():
     assert torch.allclose(grad_x, weight.sum(0).expand(6, 5, 3))
 
 
-def test_the_decoder_is_its_declared_net_on_the_valid_steps_and_blind_to_the_others():
+def test_the_decoder_is_its_declared_net_and_blind_to_invalid_steps():
     torch.manual_seed(0)
     decoder = RewardDecoder(context_dim=2, obs_dim=2, act_dim=1, hidden=8, decode_horizon=3, beta_state=1.0)
     segment, valid = torch.randn(4, 6, 4), torch.rand(4, 6) > 0.3
     context = torch.randn(4, 2, requires_grad=True)
-    decoded = decoder._decode(context, segment, valid)
+    decoded = decoder._decode(context, segment)
     inputs = torch.cat([context[:, None].expand(4, 6, 2), segment[..., :3]], -1)
-    assert torch.allclose(decoded[valid], decoder.net(inputs)[valid], atol=1e-6)
-    assert (decoded[~valid] == 0).all()
+    assert torch.allclose(decoded, decoder.net(inputs), atol=1e-6)
     # junk in the invalid steps changes neither the loss nor any gradient
     junk = torch.where(valid[..., None], segment, torch.full_like(segment, 1e3))
     grads = []

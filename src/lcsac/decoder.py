@@ -62,7 +62,7 @@ class RewardDecoder(nn.Module):
              ) -> tuple[Tensor, dict[str, Tensor]]:
         """The objective interface: every reward (and change of state) of the segment from the window's
         (last) context, decoded in one pass."""
-        decoded = self._decode(context[:, -1], segment, valid)
+        decoded = self._decode(context[:, -1], segment)
         loss, error = self._reward_loss(decoded, segment, valid)
         stats = {"loss_reward": loss.detach(), "reward_mae": error.detach()}
         if self.beta_state > 0:
@@ -78,29 +78,26 @@ class RewardDecoder(nn.Module):
         transitions [N, P, |e|]    the segment's (s, a, r), zeros where invalid
         valid       [N, P]         False where there is no transition (padding, another episode)
         """
-        return self._reward_loss(self._decode(context, transitions, valid), transitions, valid)
+        return self._reward_loss(self._decode(context, transitions), transitions, valid)
 
     def state_loss(self, context: Tensor, transitions: Tensor, valid: Tensor) -> Tensor:
         """Mean over the steps p with a successor in the segment and over the changing dimensions j of
         (Δŝ_pj − Δs_pj)² / V_j, V_j the variance over those steps of the batch (a constant, no gradient),
         floored at `state_var_floor` times its mean over the changing dims."""
-        return self._state_loss(self._decode(context, transitions, valid), transitions, valid)
+        return self._state_loss(self._decode(context, transitions), transitions, valid)
 
-    def _decode(self, context: Tensor, transitions: Tensor, valid: Tensor) -> Tensor:
-        """D(c, s_p, a_p) at every valid step p of the segments: [N, P, outputs] (r̂, then Δŝ), zeros where
-        p is not valid (those steps carry no weight in either loss, so they are not decoded at all: on
-        PointDynamics' 50-step episodes a quarter of a segment's steps are padding or another episode).
+    def _decode(self, context: Tensor, transitions: Tensor) -> Tensor:
+        """D(c, s_p, a_p) at every step p of the segments: [N, P, outputs] (r̂, then Δŝ).
 
-        The first layer, W [c; s_p; a_p] + b, is taken in its two parts: W_c c + b once per segment and
-        W_sa [s_p; a_p] per step, then added, so the context's P copies are never formed (nor the gradient of
-        each copy, which was most of this layer's backward)."""
+        The first layer, W [c; s_p; a_p] + b, is taken in its two parts, W_c c + b once per segment and
+        W_sa [s_p; a_p] per step, added by broadcasting, so the context's P copies are never formed (nor the
+        gradient of each copy, which was most of this layer's backward). Decoding only the valid steps was
+        tried: an integer index made two runs of one seed differ in the last bits (its backward accumulates),
+        and with boolean masks it was no faster than this."""
         first, d = self.net[0], context.shape[-1]
-        segment, step = valid.nonzero(as_tuple=True)  # the valid (segment, step) pairs, [V] each
         per_segment = F.linear(context, first.weight[:, :d], first.bias)  # [N, hidden]
-        obs_act = transitions[segment, step, : self.obs_dim + self.act_dim]  # [V, |s| + |a|]
-        decoded = self.net[1:](data_linear(obs_act, first.weight[:, d:]) + per_segment[segment])  # [V, outputs]
-        n, p = valid.shape
-        return decoded.new_zeros(n, p, decoded.shape[-1]).index_put((segment, step), decoded)
+        per_step = data_linear(transitions[..., : self.obs_dim + self.act_dim], first.weight[:, d:])
+        return self.net[1:](per_step + per_segment[:, None])
 
     @staticmethod
     def _reward_loss(decoded: Tensor, transitions: Tensor, valid: Tensor) -> tuple[Tensor, Tensor]:
