@@ -30,6 +30,7 @@ import torch
 from torch import Tensor
 
 from lcsac.kernels import adam_step, is_plain_adam, layer_norm, layer_norm_backward, relu_backward
+from lcsac.layers import weight_grad
 from lcsac.sac import LOG_STD_MAX, LOG_STD_MIN, SAC, Actor, Batch, EnsembleLayerNorm, EnsembleLinear, TwinCritic
 
 
@@ -186,8 +187,7 @@ class FusedUpdate:
         for k in reversed(range(len(self.trunk))):
             g = relu_backward(g, hs[k])
             # the first layer's input x = [s, c] is narrow: (xᵀ g)ᵀ, not gᵀ x (lcsac.layers says why)
-            weight_grad = g.t() @ hs[k - 1] if k > 0 else (x.t() @ g).t().contiguous()
-            trunk_grads[:0] = [weight_grad, g.sum(0)]
+            trunk_grads[:0] = [g.t() @ hs[k - 1] if k > 0 else weight_grad(x, g), g.sum(0)]
             if k > 0:
                 g = g @ self.trunk[k].weight
         return trunk_grads + head_grads

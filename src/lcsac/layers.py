@@ -15,6 +15,11 @@ import torch.nn.functional as F
 from torch import Tensor
 
 
+def weight_grad(x: Tensor, grad: Tensor) -> Tensor:
+    """dJ/dW of y = x Wᵀ for a narrow input x [rows, in] and dJ/dy [rows, out], as (xᵀ g)ᵀ (contiguous, as W)."""
+    return (x.t() @ grad).t().contiguous()
+
+
 class _DataLinear(torch.autograd.Function):
     """y = x Wᵀ (+ b) for x [..., in] without a gradient; dJ/dW = (xᵀ g)ᵀ, dJ/db = Σ g."""
 
@@ -30,7 +35,7 @@ class _DataLinear(torch.autograd.Function):
     def backward(ctx, grad: Tensor) -> tuple[None, Tensor, Tensor | None]:
         (rows,) = ctx.saved_tensors
         g = grad.reshape(-1, grad.shape[-1])
-        return None, (rows.t() @ g).t().contiguous(), g.sum(0) if ctx.has_bias else None
+        return None, weight_grad(rows, g), g.sum(0) if ctx.has_bias else None
 
 
 def data_linear(x: Tensor, weight: Tensor, bias: Tensor | None = None) -> Tensor:
