@@ -38,11 +38,20 @@ class _DataLinear(torch.autograd.Function):
         return None, weight_grad(rows, g), g.sum(0) if ctx.has_bias else None
 
 
+def _autocast_on(device_type: str) -> bool:
+    """Whether autocast is on for this device type (`torch.is_autocast_enabled` takes the device from 2.4 on;
+    pyproject allows PyTorch 2.2)."""
+    try:
+        return torch.is_autocast_enabled(device_type)
+    except TypeError:
+        return torch.is_autocast_cpu_enabled() if device_type == "cpu" else torch.is_autocast_enabled()
+
+
 def data_linear(x: Tensor, weight: Tensor, bias: Tensor | None = None) -> Tensor:
     """`F.linear(x, weight, bias)` for an input that needs no gradient (data, not a network's output): the
     same values, and the weight's gradient by the fast product. Where x needs a gradient, nothing does
     (acting, `torch.no_grad`) or autocast is on (`encoder_precision=bfloat16`), it is `F.linear` itself."""
     if (x.requires_grad or not (torch.is_grad_enabled() and weight.requires_grad)
-            or torch.is_autocast_enabled(x.device.type)):
+            or _autocast_on(x.device.type)):
         return F.linear(x, weight, bias)
     return _DataLinear.apply(x, weight, bias)
