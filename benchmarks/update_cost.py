@@ -38,18 +38,21 @@ def main() -> None:
     import torch
 
     torch.set_num_threads(1)
-    agents = {name: started(args.env, fields, 2000, 1, 5000).agent for name, (fields, _) in MODELS.items()}
-    steps = {name: (agent.update_encoder if MODELS[name][1] == "encoder" else agent.update_rl)
-             for name, agent in agents.items()}
+    agents: dict[str, object] = {}  # one started model per configuration (LC-SAC's serves both its timings)
+    for fields, _ in MODELS.values():
+        key = str(sorted(fields.items()))
+        if key not in agents:
+            agents[key] = started(args.env, fields, 2000, 1, 5000).agent
     rounds: dict[str, list[float]] = {name: [] for name in MODELS}
     for _ in range(args.rounds):
-        for name, step in steps.items():
+        for name, (fields, timed) in MODELS.items():
+            agent = agents[str(sorted(fields.items()))]
             began = time.process_time()
-            if MODELS[name][1] == "encoder":
+            if timed == "encoder":
                 for _ in range(args.updates):
-                    step()
+                    agent.update_encoder()
             else:
-                step(args.updates)
+                agent.update_rl(args.updates)
             rounds[name].append(1e3 * (time.process_time() - began) / args.updates)
     print(f"{args.env}: CPU ms per update, one thread, {args.rounds} interleaved rounds of {args.updates}")
     for name, times in rounds.items():
