@@ -62,12 +62,13 @@ def main() -> None:
     if problem:
         parser.error(problem.replace("--steps", "--chunk"))
     print(f"CPU time per env step, one thread, {args.rounds} interleaved rounds of {args.chunk} steps per model")
-    print(f"{'env':40} {'SAC ms':>7} {'LC-SAC ms':>10} {'ratio':>6} {'range':>13}")
+    print(f"{'env':40} {'SAC ms':>7} {'LC-SAC ms':>10} {'ratio':>6} {'range':>13}  rounds")
     for env in args.env:
         found, ms = ratios(env, common, args.rounds, args.chunk)
         low, high = min(found), max(found)
         print(f"{env:40} {statistics.median(ms['SAC']):7.2f} {statistics.median(ms['LC-SAC']):10.2f} "
-              f"{statistics.median(found):5.2f}x {low:5.2f}-{high:.2f}x", flush=True)
+              f"{statistics.median(found):5.2f}x {low:5.2f}-{high:.2f}x  {' '.join(f'{r:.2f}' for r in found)}",
+              flush=True)
 
 
 if __name__ == "__main__":
