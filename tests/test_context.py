@@ -6,6 +6,8 @@ import pytest
 import torch
 
 from lcsac import LCSAC
+from lcsac.context import ContextHistory, StepWeights
+from lcsac.encoder import ContextEncoder
 
 
 @pytest.mark.parametrize("mode", ["window", "episode"])
@@ -143,3 +145,51 @@ def test_bootstrap_start_holds_in_the_encoders_critic_term(tiny, mode):
     torch.testing.assert_close(start[first], c[first])
     torch.testing.assert_close(start[~first], after[~first])
     assert not torch.allclose(after[first], c[first])  # c' differs from c there: the choice is seen
+
+
+@pytest.mark.parametrize("probabilistic", [False, True])
+def test_the_numpy_step_computes_the_encoders_own_equations(probabilistic):
+    # StepWeights: embed, nn.LSTM's cell on slots sharing one input, and the heads, against the PyTorch modules
+    torch.manual_seed(0)
+    encoder = ContextEncoder(7, 3, hidden=16, probabilistic=probabilistic, squash=True, normalize=True)
+    encoder.set_input_statistics(3.0 + 2.0 * torch.randn(100, 7))  # a mean and scale far from (0, 1)
+    w = StepWeights(encoder)
+    e = np.random.default_rng(1).normal(3.0, 2.0, 7).astype(np.float32)
+    h, c = torch.randn(5, 16), torch.randn(5, 16)
+    with torch.no_grad():
+        x = encoder.embed(torch.from_numpy(e))
+        lstm = encoder.lstm
+        h_next, c_next = torch.lstm_cell(x.expand(5, -1), (h, c), lstm.weight_ih_l0, lstm.weight_hh_l0,
+                                         lstm.bias_ih_l0, lstm.bias_hh_l0)
+        dist = encoder.heads(h_next[-1])
+    np.testing.assert_allclose(w.embed(e), x.numpy(), atol=1e-5)
+    mine_h, mine_c = w.cell(x.numpy(), h.numpy(), c.numpy())
+    np.testing.assert_allclose(mine_h, h_next.numpy(), atol=1e-5)
+    np.testing.assert_allclose(mine_c, c_next.numpy(), atol=1e-5)
+    mu, log_std = w.heads(h_next[-1].numpy())
+    np.testing.assert_allclose(mu, dist.mu.numpy(), atol=1e-5)
+    assert (log_std is None) == (not probabilistic)
+    if probabilistic:
+        np.testing.assert_allclose(log_std, dist.log_std.numpy(), atol=1e-5)
+    # a copy, not a view: a later change of the encoder reaches it only through a new StepWeights (refresh)
+    with torch.no_grad():
+        encoder.mu.bias.add_(1.0)
+    np.testing.assert_allclose(w.heads(h_next[-1].numpy())[0], mu)
+
+
+def test_a_sampled_context_draws_its_noise_from_torchs_generator():
+    torch.manual_seed(0)
+    encoder = ContextEncoder(5, 3, hidden=8, probabilistic=True)
+    history = ContextHistory(encoder, window=4, sample=True)
+    history.reset()
+    torch.manual_seed(7)
+    sampled = history.push(np.ones(2), np.ones(2), 1.0)  # the window [pad, pad, pad, e], e all ones
+    torch.manual_seed(7)
+    noise = torch.randn(1, 3).numpy()[0]
+    seq = torch.zeros(1, 4, 5)
+    seq[0, -1] = 1.0
+    with torch.no_grad():
+        dist, _ = encoder(seq)
+    expected = dist.mu[0, -1].numpy() + dist.log_std[0, -1].exp().numpy() * noise
+    np.testing.assert_allclose(sampled, expected, atol=1e-5)
+    assert np.abs(sampled - dist.mu[0, -1].numpy()).max() > 1e-3  # it was sampled, not the mean

@@ -9,6 +9,10 @@ Window mode runs incrementally: it keeps the LSTM states of the l windows in fli
 the last k transitions, or padding before the episode start) and advances all of them by one batched LSTM
 step per transition, instead of re-running l steps for every new window. The slot that reaches l
 transitions is the window q(e_{t-l+1}, …, e_t), computed from a zero state exactly as in training.
+
+A step runs in NumPy on the encoder's weights as `refresh` last copied them (`StepWeights`): about twenty
+operations on a few hundred numbers, where PyTorch's per-operation dispatch was most of the cost. Whatever
+changes the encoder's weights must be followed by `refresh` (training does so after every burst).
 """
 
 from __future__ import annotations
@@ -16,7 +20,61 @@ from __future__ import annotations
 import numpy as np
 import torch
 
-from lcsac.encoder import ContextDistribution, ContextEncoder
+from lcsac.encoder import LOG_STD_MAX, LOG_STD_MIN, ContextEncoder
+
+
+def _copy(t: torch.Tensor, transpose: bool = False) -> np.ndarray:
+    """A float32 NumPy copy of a parameter (not a view: later updates of the parameter do not reach it)."""
+    a = t.detach().float().cpu().numpy()
+    return np.ascontiguousarray(a.T) if transpose else a.copy()
+
+
+def _sigmoid(x: np.ndarray) -> np.ndarray:
+    return 0.5 + 0.5 * np.tanh(0.5 * x)  # = 1 / (1 + e^-x), without overflow for large −x
+
+
+class StepWeights:
+    """The encoder's per-step equations in NumPy on a copy of its weights: `ContextEncoder.embed`, nn.LSTM's
+    cell (gates i, f, g, o) and `ContextEncoder.heads`, as the PyTorch modules compute them
+    (tests/test_context.py checks them against the modules to 1e-5)."""
+
+    def __init__(self, encoder: ContextEncoder) -> None:
+        lstm = encoder.lstm
+        self.hidden, self.squash = lstm.hidden_size, encoder.squash
+        self.mean = _copy(encoder.input_mean) if encoder.normalize else None
+        self.std = _copy(encoder.input_std) if encoder.normalize else None
+        self.w_in, self.b_in = _copy(encoder.input.weight, True), _copy(encoder.input.bias)
+        self.w_ih, self.w_hh = _copy(lstm.weight_ih_l0, True), _copy(lstm.weight_hh_l0, True)
+        self.b_gates = _copy(lstm.bias_ih_l0) + _copy(lstm.bias_hh_l0)
+        self.w_out, self.b_out = _copy(encoder.output.weight, True), _copy(encoder.output.bias)
+        self.w_mu, self.b_mu = _copy(encoder.mu.weight, True), _copy(encoder.mu.bias)
+        head = encoder.log_std
+        self.w_log_std, self.b_log_std = (None, None) if head is None else (_copy(head.weight, True),
+                                                                             _copy(head.bias))
+
+    def embed(self, e: np.ndarray) -> np.ndarray:
+        """relu(W e + b) for one transition e [|e|] (standardised first with `normalize`): [H]."""
+        if self.mean is not None:
+            e = (e - self.mean) / self.std
+        return np.maximum(e @ self.w_in + self.b_in, 0)
+
+    def cell(self, x: np.ndarray, h: np.ndarray, c: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """One LSTM step of every slot (rows of h, c [k, H]) on the input x [H] they share, whose gate
+        projection is taken once: c' = σ(f) c + σ(i) tanh(g), h' = σ(o) tanh(c')."""
+        n = self.hidden
+        gates = h @ self.w_hh + (x @ self.w_ih + self.b_gates)  # [k, 4H]
+        s = _sigmoid(gates)  # every gate's σ (g's is not used)
+        c = s[:, n : 2 * n] * c + s[:, :n] * np.tanh(gates[:, 2 * n : 3 * n])
+        return s[:, 3 * n :] * np.tanh(c), c
+
+    def heads(self, h: np.ndarray) -> tuple[np.ndarray, np.ndarray | None]:
+        """The context's mu and log σ (None for a deterministic context) from one LSTM output h [H]."""
+        z = np.maximum(h @ self.w_out + self.b_out, 0)
+        mu = z @ self.w_mu + self.b_mu
+        log_std = None
+        if self.w_log_std is not None:
+            log_std = np.clip(z @ self.w_log_std + self.b_log_std, LOG_STD_MIN, LOG_STD_MAX)
+        return (np.tanh(mu) if self.squash else mu), log_std
 
 
 class ContextHistory:
@@ -27,24 +85,25 @@ class ContextHistory:
         self.encoder, self.window, self.mode, self.sample = encoder, window, mode, sample
         self.device = torch.device(device)
         self._episode: list[np.ndarray] = []  # every transition of the episode, for `refresh`
-        self._state: tuple[torch.Tensor, torch.Tensor] | None = None  # LSTM (h, c): [1, H] or [l, H] slots
+        self._state: tuple[np.ndarray, np.ndarray] | None = None  # LSTM (h, c): [1, H] or [l, H] slots
+        self._weights: StepWeights | None = None  # copied by `refresh`
         # Window slots at an episode start and c_0; they depend on the weights only, so they are cached
         # and recomputed by `refresh` after an encoder update.
-        self._padded: tuple[torch.Tensor, torch.Tensor] | None = None
-        self._padded_context: ContextDistribution | None = None
+        self._padded: tuple[np.ndarray, np.ndarray] | None = None
+        self._padded_context: tuple[np.ndarray, np.ndarray | None] | None = None
         self.context = np.zeros(encoder.context_dim, dtype=np.float32)
 
     @property
     def state(self) -> tuple[torch.Tensor, torch.Tensor] | None:
         """The LSTM state (h, c): the l window slots [l, H] in window mode, [1, H] in episode mode."""
-        return self._state
+        return None if self._state is None else (torch.from_numpy(self._state[0]), torch.from_numpy(self._state[1]))
 
     def reset(self) -> np.ndarray:
         """Forget the episode; returns c_0 (all padding, or the zero start step)."""
         self._episode.clear()
         if self.mode == "window" and self._padded is not None:
             self._state = self._padded
-            return self._emit(self._padded_context)
+            return self._emit(*self._padded_context)
         return self.refresh()
 
     def push(self, obs: np.ndarray, act: np.ndarray, rew: float) -> np.ndarray:
@@ -55,13 +114,14 @@ class ContextHistory:
         return self._advance_windows(e) if self.mode == "window" else self._advance_episode(e)
 
     def refresh(self) -> np.ndarray:
-        """Recompute the current context with the encoder's current weights (after an update)."""
+        """Copy the encoder's current weights and recompute the current context with them (after an update)."""
+        self._weights = StepWeights(self.encoder)
         if self.mode == "window":
             self._padded = self._padding_slots()
             self._state = self._padded
             recent = self._episode[-self.window:]
             if not recent:
-                return self._emit(self._padded_context)
+                return self._emit(*self._padded_context)
             for e in recent:  # replaying the last l transitions from the padded slots rebuilds every slot
                 context = self._advance_windows(e)
             return context
@@ -69,8 +129,9 @@ class ContextHistory:
         return self._encode(np.concatenate([start, *[e[None] for e in self._episode]]))
 
     @torch.inference_mode()
-    def _padding_slots(self) -> tuple[torch.Tensor, torch.Tensor]:
-        """Slot k = the LSTM state after k steps of zero padding (k = 0 … l-1); also c_0 (l steps)."""
+    def _padding_slots(self) -> tuple[np.ndarray, np.ndarray]:
+        """Slot k = the LSTM state after k steps of zero padding (k = 0 … l-1); also c_0 (l steps). Run by
+        the PyTorch modules, as training runs the padding."""
         encoder, hidden = self.encoder, self.encoder.lstm.hidden_size
         pad = encoder.embed(torch.zeros(1, 1, encoder.transition_dim, device=self.device))
         h = c = torch.zeros(1, 1, hidden, device=self.device)
@@ -79,37 +140,42 @@ class ContextHistory:
             _, (h, c) = encoder.lstm(pad, (h, c))
             hs.append(h)
             cs.append(c)
-        self._padded_context = encoder.heads(hs[-1][0])
-        return torch.cat(hs[: self.window], dim=1)[0], torch.cat(cs[: self.window], dim=1)[0]  # [l, H]
+        dist = encoder.heads(hs[-1][0])
+        self._padded_context = (_numpy(dist.mu)[0], None if dist.log_std is None else _numpy(dist.log_std)[0])
+        return _numpy(torch.cat(hs[: self.window], dim=1)[0]), _numpy(torch.cat(cs[: self.window], dim=1)[0])
 
-    def _cell(self, e: np.ndarray, slots: int) -> tuple[torch.Tensor, torch.Tensor]:
-        """One LSTM step of e_t for `slots` states at once (the same weights nn.LSTM uses)."""
-        encoder, lstm = self.encoder, self.encoder.lstm
-        x = encoder.embed(torch.from_numpy(e).to(self.device))
-        return torch.lstm_cell(x.expand(slots, -1), self._state, lstm.weight_ih_l0, lstm.weight_hh_l0,
-                               lstm.bias_ih_l0, lstm.bias_hh_l0)
-
-    @torch.inference_mode()
     def _advance_episode(self, e: np.ndarray) -> np.ndarray:
-        self._state = self._cell(e, 1)
-        return self._emit(self.encoder.heads(self._state[0]))
+        w = self._weights
+        self._state = w.cell(w.embed(e), *self._state)
+        return self._emit(*w.heads(self._state[0][0]))
 
-    @torch.inference_mode()
     def _advance_windows(self, e: np.ndarray) -> np.ndarray:
-        h, c = self._cell(e, self.window)  # every slot consumes e_t: one batched step
-        full = self.encoder.heads(h[-1:])  # the oldest slot has now consumed l transitions
-        zero = torch.zeros_like(h[:1])
-        self._state = (torch.cat([zero, h[:-1]]), torch.cat([zero, c[:-1]]))
-        return self._emit(full)
+        w = self._weights
+        h, c = w.cell(w.embed(e), *self._state)  # every slot consumes e_t: one batched step
+        context = self._emit(*w.heads(h[-1]))  # the oldest slot has now consumed l transitions
+        new_h, new_c = np.empty_like(h), np.empty_like(c)  # every slot moves one place on; slot 0 starts afresh
+        new_h[0], new_c[0] = 0, 0
+        new_h[1:], new_c[1:] = h[:-1], c[:-1]
+        self._state = (new_h, new_c)
+        return context
 
-    def _emit(self, dist: ContextDistribution) -> np.ndarray:
-        c = dist.sample() if self.sample else dist.mu
-        self.context = c[0].cpu().numpy()
+    def _emit(self, mu: np.ndarray, log_std: np.ndarray | None) -> np.ndarray:
+        """c = mu, or with `sample` mu + σ·ε (ε from torch's generator, as `ContextDistribution.sample`)."""
+        c = mu
+        if self.sample and log_std is not None:
+            noise = _numpy(torch.randn(1, mu.shape[-1], device=self.device))[0]
+            c = mu + np.exp(log_std) * noise
+        self.context = np.array(c, dtype=np.float32)  # a copy: the caller may keep or change it
         return self.context
 
     @torch.inference_mode()
     def _encode(self, seq: np.ndarray) -> np.ndarray:
         """Episode mode: the whole sequence from a zero state; keeps the final state ([1, H])."""
         dist, (h, c) = self.encoder(torch.from_numpy(seq).to(self.device)[None])
-        self._state = (h[0], c[0])
-        return self._emit(dist[:, -1])
+        self._state = (_numpy(h[0]), _numpy(c[0]))
+        last = dist[:, -1]
+        return self._emit(_numpy(last.mu)[0], None if last.log_std is None else _numpy(last.log_std)[0])
+
+
+def _numpy(t: torch.Tensor) -> np.ndarray:
+    return t.detach().float().cpu().numpy()
