@@ -78,7 +78,8 @@ class StepWeights:
 
 
 class ContextHistory:
-    """Context of the episode in progress; `reset` at each episode start, `push` after each step."""
+    """Context of the episode in progress; `reset` at each episode start, `push` after each step, `refresh`
+    after any change of the encoder's weights (it acts on the copy the last `refresh` took)."""
 
     def __init__(self, encoder: ContextEncoder, window: int, mode: str = "window",
                  sample: bool = False, device: torch.device | str = "cpu") -> None:
