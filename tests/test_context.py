@@ -193,3 +193,9 @@ def test_a_sampled_context_draws_its_noise_from_torchs_generator():
     expected = dist.mu[0, -1].numpy() + dist.log_std[0, -1].exp().numpy() * noise
     np.testing.assert_allclose(sampled, expected, atol=1e-5)
     assert np.abs(sampled - dist.mu[0, -1].numpy()).max() > 1e-3  # it was sampled, not the mean
+
+
+def test_push_before_reset_says_what_to_do():
+    history = ContextHistory(ContextEncoder(5, 3, hidden=8), window=4)
+    with pytest.raises(RuntimeError, match="reset"):
+        history.push(np.ones(2), np.ones(2), 1.0)

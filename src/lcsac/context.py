@@ -109,6 +109,8 @@ class ContextHistory:
 
     def push(self, obs: np.ndarray, act: np.ndarray, rew: float) -> np.ndarray:
         """Add e_t = (s_t, a_t, r_t); returns c_{t+1}, the context to act with at the next step."""
+        if self._weights is None:
+            raise RuntimeError("ContextHistory.push before reset(): start each episode with reset()")
         e = np.concatenate([np.asarray(obs, np.float32).ravel(), np.asarray(act, np.float32).ravel(),
                             np.array([rew], np.float32)])
         self._episode.append(e)
