@@ -20,13 +20,22 @@ from __future__ import annotations
 import numpy as np
 import torch
 
-from lcsac.encoder import LOG_STD_MAX, LOG_STD_MIN, ContextEncoder
+from lcsac.encoder import LOG_STD_MAX, LOG_STD_MIN, ContextDistribution, ContextEncoder
+
+
+def _numpy(t: torch.Tensor) -> np.ndarray:
+    return t.detach().float().cpu().numpy()
 
 
 def _copy(t: torch.Tensor, transpose: bool = False) -> np.ndarray:
     """A float32 NumPy copy of a parameter (not a view: later updates of the parameter do not reach it)."""
-    a = t.detach().float().cpu().numpy()
+    a = _numpy(t)
     return np.ascontiguousarray(a.T) if transpose else a.copy()
+
+
+def _first_row(dist: ContextDistribution) -> tuple[np.ndarray, np.ndarray | None]:
+    """(mu, log σ or None) of the first row of a PyTorch context distribution, as NumPy arrays."""
+    return _numpy(dist.mu)[0], None if dist.log_std is None else _numpy(dist.log_std)[0]
 
 
 def _sigmoid(x: np.ndarray) -> np.ndarray:
@@ -143,8 +152,7 @@ class ContextHistory:
             _, (h, c) = encoder.lstm(pad, (h, c))
             hs.append(h)
             cs.append(c)
-        dist = encoder.heads(hs[-1][0])
-        self._padded_context = (_numpy(dist.mu)[0], None if dist.log_std is None else _numpy(dist.log_std)[0])
+        self._padded_context = _first_row(encoder.heads(hs[-1][0]))
         return _numpy(torch.cat(hs[: self.window], dim=1)[0]), _numpy(torch.cat(cs[: self.window], dim=1)[0])
 
     def _advance_episode(self, e: np.ndarray) -> np.ndarray:
@@ -156,10 +164,8 @@ class ContextHistory:
         w = self._weights
         h, c = w.cell(w.embed(e), *self._state)  # every slot consumes e_t: one batched step
         context = self._emit(*w.heads(h[-1]))  # the oldest slot has now consumed l transitions
-        new_h, new_c = np.empty_like(h), np.empty_like(c)  # every slot moves one place on; slot 0 starts afresh
-        new_h[0], new_c[0] = 0, 0
-        new_h[1:], new_c[1:] = h[:-1], c[:-1]
-        self._state = (new_h, new_c)
+        # every slot moves one place on; slot 0 starts afresh
+        self._state = tuple(np.concatenate([np.zeros_like(x[:1]), x[:-1]]) for x in (h, c))
         return context
 
     def _emit(self, mu: np.ndarray, log_std: np.ndarray | None) -> np.ndarray:
@@ -176,9 +182,4 @@ class ContextHistory:
         """Episode mode: the whole sequence from a zero state; keeps the final state ([1, H])."""
         dist, (h, c) = self.encoder(torch.from_numpy(seq).to(self.device)[None])
         self._state = (_numpy(h[0]), _numpy(c[0]))
-        last = dist[:, -1]
-        return self._emit(_numpy(last.mu)[0], None if last.log_std is None else _numpy(last.log_std)[0])
-
-
-def _numpy(t: torch.Tensor) -> np.ndarray:
-    return t.detach().float().cpu().numpy()
+        return self._emit(*_first_row(dist[:, -1]))
