@@ -10,6 +10,10 @@ the machine's speed within a round cancels. A chunk holds whole encoder bursts (
 round gives a ratio of CPU times (`time.process_time`, one thread); the median round and the range are
 printed. Separate processes (`context_cost.py`, `cost_breakdown.py`) have given the same code's ratio
 ±0.15 apart on 2 CPU cores; side by side in one process that drift is shared by both models.
+
+The start is timed too (CPU seconds of `started`): LC-SAC's holds the encoder's warm-up burst
+(`context_warmup_updates`), a fixed cost of every run. `--run-steps N` prints the ratio of a whole run of N
+steps with it: (start + N · ms a step) for LC-SAC over the same for SAC, from the median ms.
 """
 
 from __future__ import annotations
@@ -31,9 +35,15 @@ def train_chunk(model, steps: int) -> float:
     return time.process_time() - began
 
 
-def ratios(env: str, common: dict, rounds: int, chunk: int) -> tuple[list[float], dict[str, list[float]]]:
-    """Per round, LC-SAC's CPU time over SAC's for `chunk` steps each, and each model's ms per step."""
-    models = {name: started(env, {**common, **fields}, 2000, 1, 0) for name, fields in MODELS.items()}
+def ratios(env: str, common: dict, rounds: int, chunk: int
+           ) -> tuple[list[float], dict[str, list[float]], dict[str, float]]:
+    """Per round, LC-SAC's CPU time over SAC's for `chunk` steps each, each model's ms per step, and each
+    model's CPU seconds to start (2000 random steps, then its first bursts)."""
+    models, start = {}, {}
+    for name, fields in MODELS.items():
+        began = time.process_time()
+        models[name] = started(env, {**common, **fields}, 2000, 1, 0)
+        start[name] = time.process_time() - began
     ms: dict[str, list[float]] = {name: [] for name in MODELS}
     found = []
     for r in range(rounds):
@@ -42,7 +52,12 @@ def ratios(env: str, common: dict, rounds: int, chunk: int) -> tuple[list[float]
         for name, s in seconds.items():
             ms[name].append(1e3 * s / chunk)
         found.append(seconds["LC-SAC"] / seconds["SAC"])
-    return found, ms
+    return found, ms, start
+
+
+def run_ratio(ms: dict[str, float], start: dict[str, float], steps: int) -> float:
+    """LC-SAC's CPU time over SAC's for a whole run of `steps` env steps, its start included."""
+    return (start["LC-SAC"] + steps * ms["LC-SAC"] / 1e3) / (start["SAC"] + steps * ms["SAC"] / 1e3)
 
 
 def main() -> None:
@@ -51,6 +66,8 @@ def main() -> None:
     parser.add_argument("--rounds", type=int, default=4)
     parser.add_argument("--chunk", type=int, default=5000, help="env steps of one model per turn")
     parser.add_argument("--set", nargs="*", default=[], metavar="KEY=VALUE", help="config fields for both models")
+    parser.add_argument("--run-steps", type=int, default=50_000,
+                        help="also print the ratio of a whole run this long, the start included")
     args = parser.parse_args()
     import torch
 
@@ -62,12 +79,15 @@ def main() -> None:
     if problem:
         parser.error(problem.replace("--steps", "--chunk"))
     print(f"CPU time per env step, one thread, {args.rounds} interleaved rounds of {args.chunk} steps per model")
-    print(f"{'env':40} {'SAC ms':>7} {'LC-SAC ms':>10} {'ratio':>6} {'range':>13}  rounds")
+    print(f"{'env':40} {'SAC ms':>7} {'LC-SAC ms':>10} {'ratio':>6} {'range':>13}  "
+          f"{'start s SAC/LC':>15} {'run of ' + str(args.run_steps):>12}  rounds")
     for env in args.env:
-        found, ms = ratios(env, common, args.rounds, args.chunk)
+        found, ms, start = ratios(env, common, args.rounds, args.chunk)
+        median = {name: statistics.median(values) for name, values in ms.items()}
         low, high = min(found), max(found)
-        print(f"{env:40} {statistics.median(ms['SAC']):7.2f} {statistics.median(ms['LC-SAC']):10.2f} "
-              f"{statistics.median(found):5.2f}x {low:5.2f}-{high:.2f}x  {' '.join(f'{r:.2f}' for r in found)}",
+        print(f"{env:40} {median['SAC']:7.2f} {median['LC-SAC']:10.2f} {statistics.median(found):5.2f}x "
+              f"{low:5.2f}-{high:.2f}x  {start['SAC']:9.1f}/{start['LC-SAC']:<5.1f} "
+              f"{run_ratio(median, start, args.run_steps):11.2f}x  {' '.join(f'{r:.2f}' for r in found)}",
               flush=True)
 
 
