@@ -13,7 +13,8 @@ printed. Separate processes (`context_cost.py`, `cost_breakdown.py`) have given 
 
 The start is timed too (CPU seconds of `started`): LC-SAC's holds the encoder's warm-up burst
 (`context_warmup_updates`), a fixed cost of every run. `--run-steps N` prints the ratio of a whole run of N
-steps with it: (start + N · ms a step) for LC-SAC over the same for SAC, from the median ms.
+steps with it: (start + (N − 2000) · ms a step) for LC-SAC over the same for SAC, from the median ms (the
+start holds the run's first 2000 steps).
 """
 
 from __future__ import annotations
@@ -25,6 +26,7 @@ import time
 from context_cost import check_window, started
 
 MODELS = {"SAC": {"algo": "sac"}, "LC-SAC": {"algo": "lcsac"}}
+START_STEPS = 2000  # random steps before the first updates, as a run's update_start
 
 
 def train_chunk(model, steps: int) -> float:
@@ -42,7 +44,7 @@ def ratios(env: str, common: dict, rounds: int, chunk: int
     models, start = {}, {}
     for name, fields in MODELS.items():
         began = time.process_time()
-        models[name] = started(env, {**common, **fields}, 2000, 1, 0)
+        models[name] = started(env, {**common, **fields}, START_STEPS, 1, 0)
         start[name] = time.process_time() - began
     ms: dict[str, list[float]] = {name: [] for name in MODELS}
     found = []
@@ -56,8 +58,10 @@ def ratios(env: str, common: dict, rounds: int, chunk: int
 
 
 def run_ratio(ms: dict[str, float], start: dict[str, float], steps: int) -> float:
-    """LC-SAC's CPU time over SAC's for a whole run of `steps` env steps, its start included."""
-    return (start["LC-SAC"] + steps * ms["LC-SAC"] / 1e3) / (start["SAC"] + steps * ms["SAC"] / 1e3)
+    """LC-SAC's CPU time over SAC's for a whole run of `steps` env steps: the start (its first START_STEPS
+    steps) and the rest at each model's ms a step."""
+    rest = steps - START_STEPS
+    return (start["LC-SAC"] + rest * ms["LC-SAC"] / 1e3) / (start["SAC"] + rest * ms["SAC"] / 1e3)
 
 
 def main() -> None:
@@ -69,13 +73,15 @@ def main() -> None:
     parser.add_argument("--run-steps", type=int, default=50_000,
                         help="also print the ratio of a whole run this long, the start included")
     args = parser.parse_args()
+    if args.run_steps <= START_STEPS:
+        parser.error(f"--run-steps must exceed the start's {START_STEPS} steps")
     import torch
 
     from lcsac import Config
 
     torch.set_num_threads(1)
     common = dict(Config.parse_assignment(text) for text in args.set)
-    problem = check_window({name: {**common, **fields} for name, fields in MODELS.items()}, 2000, args.chunk)
+    problem = check_window({name: {**common, **fields} for name, fields in MODELS.items()}, START_STEPS, args.chunk)
     if problem:
         parser.error(problem.replace("--steps", "--chunk"))
     print(f"CPU time per env step, one thread, {args.rounds} interleaved rounds of {args.chunk} steps per model")
