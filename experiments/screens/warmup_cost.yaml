@@ -13,4 +13,5 @@ envs:
   - lcsac/PointDynamics-v0
   - lcsac/PointDynamics-v0?every=25
 variants:
-  warmup-1000: {context_warmup_updates: 1000}
+  # seeds 2-4 on PointGoal only (its seed 1 trailed the defaults' from 22k on; the defaults have 5 seeds there)
+  warmup-1000: {context_warmup_updates: 1000, seeds: 5}
