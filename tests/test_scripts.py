@@ -121,3 +121,13 @@ def test_the_cost_benchmarks_refuse_a_window_that_misprices_the_encoders_bursts(
     assert bench.check_window({"sac": sac, "lcsac": lcsac}, 2000, 5000) is None
     assert bench.check_window({"sac": sac}, 2000, 4000) is None  # no encoder, nothing to misprice
     assert bench.check_window({"lcsac": {**lcsac, "context_update_every": 2000}}, 2000, 4000) is None
+
+
+def test_step_costs_whole_run_counts_the_starts_steps_once(monkeypatch):
+    """A run of N steps is the start (its first 2000 steps, the warm-up burst in LC-SAC's) and N - 2000 more:
+    SAC 8 ms and LC-SAC 12 ms a step, starts 0 and 48 s, 50,000 steps: (48 + 48000 * 0.012) / (48000 * 0.008)."""
+    monkeypatch.syspath_prepend(str(ROOT / "benchmarks"))
+    bench = script("step_cost", "benchmarks")
+    ratio = bench.run_ratio({"SAC": 8.0, "LC-SAC": 12.0}, {"SAC": 0.0, "LC-SAC": 48.0}, 50_000)
+    assert ratio == pytest.approx(624 / 384)
+    assert bench.run_ratio({"SAC": 8.0, "LC-SAC": 12.0}, {"SAC": 0.0, "LC-SAC": 0.0}, 10**6) == pytest.approx(1.5)
