@@ -26,7 +26,7 @@ import time
 from context_cost import check_window, started
 
 MODELS = {"SAC": {"algo": "sac"}, "LC-SAC": {"algo": "lcsac"}}
-START_STEPS = 2000  # random steps before the first updates, as a run's update_start
+START_STEPS = 2000  # random steps before the first updates: the default update_start
 
 
 def train_chunk(model, steps: int) -> float:
@@ -40,7 +40,7 @@ def train_chunk(model, steps: int) -> float:
 def ratios(env: str, common: dict, rounds: int, chunk: int
            ) -> tuple[list[float], dict[str, list[float]], dict[str, float]]:
     """Per round, LC-SAC's CPU time over SAC's for `chunk` steps each, each model's ms per step, and each
-    model's CPU seconds to start (2000 random steps, then its first bursts)."""
+    model's CPU seconds to start (START_STEPS random steps, then its first bursts)."""
     models, start = {}, {}
     for name, fields in MODELS.items():
         began = time.process_time()
