@@ -22,13 +22,14 @@ def test_every_experiment_file_expands_to_the_runs_it_names():
                 "fig11_dim_window": 4 * 5, "nonstationary": 4 * 2 * 5, "pointgoal": 9 * 5 + 2 + 3,
                 "metaworld_hidden_goal": 2 * 3 * 3, "suite/point": 2 * (5 * 5 + 2 + 3 + 3 + 2),
                 "suite/reach_fixed": 6 * 3 + 1 + 2 + 2, "suite/cheetah_vel": 5 * 3 + 1 + 1 + 1 + 2 + 2,
-                "suite/cheetah_dynamics": 3 * 3 + 2 + 2 + 2 + 2 + 1, "suite/mujoco_plain": 2 * 2 * 5 + 2,
+                "suite/cheetah_dynamics": 3 * 3 + 2 + 2 + 2 + 2 + 2, "suite/mujoco_plain": 2 * 2 * 5 + 2,
                 "screens/suite_levers": 2 * 9 * 2, "screens/state_decoding": 3 * 2 * 2, "screens/rsac_design": 3,
                 "screens/cost_levers": 3 * 3 * 2, "screens/critic_norm_reach": 3 * 2, "screens/critic_norm_vel": 5,
                 "screens/presquash_vel": 1, "screens/critic_gradient": 3 * 2 * 2,
                 "screens/presquash_points": 3 * 2, "screens/critic_gradient_vel": 1 + 2 + 3,
                 "screens/bootstrap_points": 3 * (2 + 5), "screens/bootstrap_reach": 3,
-                "screens/bootstrap_gear": 3, "screens/bootstrap_mujoco": 10}
+                "screens/bootstrap_gear": 3, "screens/bootstrap_mujoco": 10,
+                "screens/warmup_cost": 3 * 5, "screens/warmup_cost_reach": 2, "screens/warmup_cost_gear": 2}
     for name, count in expected.items():
         runs = experiments.expand(experiments.load(ROOT / "experiments" / f"{name}.yaml"))
         assert len(runs) == count, name
