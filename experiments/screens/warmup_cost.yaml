@@ -1,8 +1,9 @@
 # Screen 16 (docs/results/screens/README.md): a shorter warm-up, the one cost lever the encoder still has that
 # cost_levers.yaml did not price. The encoder's 2000 warm-up updates are a fixed cost of every run (42-48 s,
 # 0.84 ms a step over 50k: a whole PointDynamics run 1.53x SAC's, 1.40x a step by step_cost.py).
-# Point rows at 50k, seeds 0-1, against screen 15's bootstrap-start seeds 0-1 (today's defaults, not run again
-# here); then reach-fixed and the gear row (experiments/suite/*.yaml, seed 0) where the point rows hold.
+# Point rows at 50k, seeds 0-1 (PointGoal 0-4), against screen 15's bootstrap-start seeds (today's defaults, not
+# run again here); reach-fixed and the gear row in warmup_cost_reach.yaml and warmup_cost_gear.yaml (seed 0).
+# It costs PointGoal on 4 seeds of 5, so the warm-up stays at 2000.
 name: warmup_cost
 steps: 50000
 eval_every: 2000
