@@ -130,8 +130,9 @@ def format_table(rows: list[dict]) -> str:
     return "\n".join(lines)
 
 
-def plot(curves: dict[str, dict[str, Curve]], metric: str = "return", title: str | None = None):
-    """One panel per environment, one curve per variant: mean ± ½ std over seeds."""
+def plot(curves: dict[str, dict[str, Curve]], metric: str | dict[str, str] = "return", title: str | None = None):
+    """One panel per environment, one curve per variant: mean ± ½ std over seeds. `metric` names what the
+    curves are, one for every panel or {env: metric} (a panel not named is a return)."""
     plt = pyplot()
 
     envs = list(curves)
@@ -145,7 +146,8 @@ def plot(curves: dict[str, dict[str, Curve]], metric: str = "return", title: str
                             color=line.get_color(), linewidth=0)
         ax.set_title(env, fontsize=10)
         ax.set_xlabel("env steps", fontsize=9)
-        ax.set_ylabel("success rate" if metric == "success" else "return", fontsize=9)
+        shown = metric.get(env, "return") if isinstance(metric, dict) else metric
+        ax.set_ylabel("success rate" if shown == "success" else "return", fontsize=9)
         ax.tick_params(labelsize=8)
         ax.grid(alpha=0.3)
         ax.legend(fontsize=8)
