@@ -184,6 +184,14 @@ def test_plot_draws_the_mean_and_half_std_band_and_the_table_is_right(tmp_path):
     assert rows["B"]["final_mean"] == pytest.approx(-1.0) and rows["B"]["seeds"] == 3
 
 
+
+def test_plot_labels_each_panel_by_its_own_metric(tmp_path):
+    synthetic(tmp_path)
+    curves = plotting.collect(tmp_path)["lcsac_PointGoal-v0"]
+    fig = plotting.plot({"goal": curves, "reach": curves}, {"reach": "success"})
+    assert [ax.get_ylabel() for ax in fig.axes[:2]] == ["return", "success rate"]
+    assert [ax.get_ylabel() for ax in plotting.plot({"goal": curves}, "success").axes] == ["success rate"]
+
 def test_plot_and_summarize_commands_write_their_files(tmp_path, capsys):
     synthetic(tmp_path)
     assert main(["plot", str(tmp_path), "--out", str(tmp_path / "fig.png")]) == 0
