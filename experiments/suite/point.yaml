@@ -3,7 +3,7 @@
 # the pointgoal study (experiments/pointgoal.yaml: the same protocol, 5 seeds of every variant).
 # Variants: the oracle (task revealed), SAC, LC-SAC, SAC on the last 3 raw transitions, recurrent SAC, and
 # LC-SAC as it was before the state decoder became a default (beta_state=0), on 2 seeds.
-# rsac (3x LC-SAC's time a step) ran 3 seeds first, seeds 3-4 later (2026-12-24); SAC + history 5.
+# rsac (3x LC-SAC's time a step) runs 3 seeds, as the issue allows when time is short; SAC + history 5.
 # The other rows stand in files of their own (steps and seeds differ): reach_fixed, cheetah_vel,
 # cheetah_dynamics, mujoco_plain.
 name: suite_point
@@ -26,6 +26,6 @@ variants:
   LC-SAC-raw-no-ln: {algo: lcsac, state_targets: raw, state_var_floor: 0.0, critic_layer_norm: "false"}
   LC-SAC-before: {algo: lcsac, beta_state: 0.0, critic_layer_norm: "false", seeds: 2}
   SAC-history-3: {algo: sac, history_length: 3}
-  rsac: {algo: rsac, context_squash: tanh}   # as the published runs ran (auto is none for rsac now)
+  rsac: {algo: rsac, context_squash: tanh, seeds: 3}   # as the published runs ran (auto is none for rsac now)
   # SAC with a LayerNorm critic after every layer (LC-SAC's until screen 9; auto is off for SAC): the fair SAC reference
   SAC-ln: {algo: sac, critic_layer_norm: "true", seeds: 2}
