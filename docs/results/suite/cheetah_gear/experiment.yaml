@@ -30,6 +30,6 @@ variants:
   # would otherwise be read against a ceiling the LayerNorm critic may move
   oracle-ln: {algo: sac, env_options: reveal=true, critic_layer_norm: first, seeds: 2}
   rsac: {algo: rsac, seeds: 2}
-  # seed 0 first; seed 1 on 2026-12-24 (the issue cuts SAC + history's seeds first)
-  SAC-history-3: {algo: sac, history_length: 3, seeds: 2}
+  # seed 0 first; seed 1 on 2026-12-24 (#1), seed 2 on 2026-12-24 (#2)
+  SAC-history-3: {algo: sac, history_length: 3}
 scale: 1.0
