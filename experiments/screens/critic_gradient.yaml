@@ -6,6 +6,7 @@
 # -29.9) under the defaults of the time, so the milder 0.5 runs here. Separate contexts for the actor and the
 # critic (one encoder each, only the critic's trained by the critic's loss) are worth building only if this
 # helps the critic and hurts the actor.
+# Ran 2026-12-24 (screen 17): every run ends below SAC; every=25 seed 1 was not run (the verdict was not in doubt).
 name: critic_gradient
 steps: 50000
 eval_every: 2000
