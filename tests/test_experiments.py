@@ -184,7 +184,6 @@ def test_plot_draws_the_mean_and_half_std_band_and_the_table_is_right(tmp_path):
     assert rows["B"]["final_mean"] == pytest.approx(-1.0) and rows["B"]["seeds"] == 3
 
 
-
 def test_plot_labels_each_panel_by_its_own_metric(tmp_path):
     synthetic(tmp_path)
     curves = plotting.collect(tmp_path)["lcsac_PointGoal-v0"]

@@ -30,5 +30,5 @@ variants:
   # would otherwise be read against a ceiling the LayerNorm critic may move
   oracle-ln: {algo: sac, env_options: reveal=true, critic_layer_norm: first, seeds: 2}
   rsac: {algo: rsac, seeds: 2}
-  # seed 0 first; seed 1 on 2026-12-24 (#1), seed 2 on 2026-12-24 (#2)
+  # seed 0 first (2026-12-23), seeds 1-2 on 2026-12-24
   SAC-history-3: {algo: sac, history_length: 3}
