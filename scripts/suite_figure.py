@@ -11,6 +11,7 @@ steps every seed reached (rsac's cheetah-vel seeds stopped at 220k).
 from __future__ import annotations
 
 import argparse
+import functools
 from pathlib import Path
 
 from lcsac import figures
@@ -37,14 +38,15 @@ ROWS = [
 REFERENCES = {"oracle": "oracle (task revealed)", "SAC": "SAC", "SAC-history-3": "SAC + history 3",
               "rsac": "rsac"}
 TODAY = ("bootstrap-start", "LC-SAC")  # the variant of today's defaults, and its label
+read = functools.cache(collect)  # rows share directories (three rows read bootstrap_points): read each once
 
 
 def row_curves(env: str, metric: str, references: Path, today: Path) -> dict[str, Curve]:
     """{label: Curve} of one row: the references' variants under REFERENCES' labels (their own LC-SAC,
     an older default, left out), then today's LC-SAC; a variant with no runs is left out."""
-    found = collect(references, metric).get(env, {})
+    found = read(references, metric).get(env, {})
     curves = {label: found[name] for name, label in REFERENCES.items() if name in found}
-    own = collect(today, metric).get(env, {})
+    own = read(today, metric).get(env, {})
     if TODAY[0] in own:
         curves[TODAY[1]] = own[TODAY[0]]
     return curves

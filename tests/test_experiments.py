@@ -191,6 +191,7 @@ def test_plot_labels_each_panel_by_its_own_metric(tmp_path):
     assert [ax.get_ylabel() for ax in fig.axes[:2]] == ["return", "success rate"]
     assert [ax.get_ylabel() for ax in plotting.plot({"goal": curves}, "success").axes] == ["success rate"]
 
+
 def test_plot_and_summarize_commands_write_their_files(tmp_path, capsys):
     synthetic(tmp_path)
     assert main(["plot", str(tmp_path), "--out", str(tmp_path / "fig.png")]) == 0

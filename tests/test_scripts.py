@@ -5,6 +5,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import test_targets  # its run(): a hand-made <env>/<variant>/seed<k>/eval.csv
 import torch
 
 from lcsac.cli import main
@@ -134,20 +135,14 @@ def test_step_costs_whole_run_counts_the_starts_steps_once(monkeypatch):
 
 
 def test_suite_figure_takes_the_references_from_the_suite_and_lc_sac_from_todays_screen(tmp_path: Path):
-    def run(root: Path, variant: str, seed: int, values: list[float]) -> None:
-        d = root / "env" / variant / f"seed{seed}"
-        d.mkdir(parents=True)
-        rows = "".join(f"{1000 * k},{v}\n" for k, v in enumerate(values))
-        (d / "eval.csv").write_text("step,return_mean\n" + rows)
-
     suite, screen = tmp_path / "suite", tmp_path / "screen"
-    run(suite, "oracle", 0, [0, 9])
-    run(suite, "SAC", 0, [0, 2])
-    run(suite, "SAC", 1, [0, 4])
-    run(suite, "LC-SAC", 0, [0, 1])  # an older default: not today's
-    run(suite, "SAC-ln", 0, [0, 5])  # not a reference of the figure
-    run(screen, "bootstrap-start", 0, [0, 7, 8])
-    run(screen, "bootstrap-current", 0, [0, 6])
+    test_targets.run(suite, "env", "oracle", 0, [0, 9])
+    test_targets.run(suite, "env", "SAC", 0, [0, 2])
+    test_targets.run(suite, "env", "SAC", 1, [0, 4])
+    test_targets.run(suite, "env", "LC-SAC", 0, [0, 1])  # an older default: not today's
+    test_targets.run(suite, "env", "SAC-ln", 0, [0, 5])  # not a reference of the figure
+    test_targets.run(screen, "env", "bootstrap-start", 0, [0, 7, 8])
+    test_targets.run(screen, "env", "bootstrap-current", 0, [0, 6])
     curves = script("suite_figure").row_curves("env", "return", suite, screen)
     assert list(curves) == ["oracle (task revealed)", "SAC", "LC-SAC"]
     assert curves["SAC"].seeds == 2 and curves["SAC"].mean.tolist() == [0, 3]
