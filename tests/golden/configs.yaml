@@ -28,7 +28,7 @@ sac_autograd:
   encoder_objective: reward
   anchors: last
   horizon: 1
-  decode_horizon: 4
+  decode_horizon: 30
   beta_critic: 0.0
   beta_kl: 0.0
   beta_presquash: 0.0
@@ -43,7 +43,7 @@ sac_autograd:
   encoder_lr: 0.003
   encoder_hidden: 16
   encoder_precision: float32
-  context_batch_size: 16
+  context_batch_size: 32
   encoder_ema: 0.0
   encoder_input_norm: false
   critic_layer_norm: 'false'
@@ -93,7 +93,7 @@ sac_fused:
   encoder_objective: reward
   anchors: last
   horizon: 1
-  decode_horizon: 4
+  decode_horizon: 30
   beta_critic: 0.0
   beta_kl: 0.0
   beta_presquash: 0.0
@@ -108,7 +108,7 @@ sac_fused:
   encoder_lr: 0.003
   encoder_hidden: 16
   encoder_precision: float32
-  context_batch_size: 16
+  context_batch_size: 32
   encoder_ema: 0.0
   encoder_input_norm: false
   critic_layer_norm: 'false'
@@ -158,7 +158,7 @@ lcsac:
   encoder_objective: reward
   anchors: last
   horizon: 1
-  decode_horizon: 4
+  decode_horizon: 30
   beta_critic: 0.0
   beta_kl: 0.0
   beta_presquash: 1.0
@@ -173,7 +173,7 @@ lcsac:
   encoder_lr: 0.003
   encoder_hidden: 16
   encoder_precision: float32
-  context_batch_size: 16
+  context_batch_size: 32
   encoder_ema: 0.0
   encoder_input_norm: false
   critic_layer_norm: first
@@ -223,7 +223,7 @@ paper:
   encoder_objective: infonce
   anchors: last
   horizon: 1
-  decode_horizon: 4
+  decode_horizon: 30
   beta_critic: 0.0
   beta_kl: 0.0
   beta_presquash: 0.0
@@ -238,7 +238,7 @@ paper:
   encoder_lr: 0.0003
   encoder_hidden: 16
   encoder_precision: float32
-  context_batch_size: 16
+  context_batch_size: 32
   encoder_ema: 0.0
   encoder_input_norm: false
   critic_layer_norm: 'false'
@@ -288,7 +288,7 @@ rsac:
   encoder_objective: reward
   anchors: last
   horizon: 1
-  decode_horizon: 4
+  decode_horizon: 30
   beta_critic: 0.0
   beta_kl: 0.0
   beta_presquash: 0.0
@@ -303,7 +303,7 @@ rsac:
   encoder_lr: 0.003
   encoder_hidden: 16
   encoder_precision: float32
-  context_batch_size: 16
+  context_batch_size: 32
   encoder_ema: 0.0
   encoder_input_norm: false
   critic_layer_norm: 'false'

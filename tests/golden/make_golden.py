@@ -19,9 +19,8 @@ from lcsac.config import Config
 from lcsac.envs import make
 
 HERE = Path(__file__).parent
-SMALL = {"hidden_sizes": [32, 32], "encoder_hidden": 16, "batch_size": 32, "context_batch_size": 16,
-         "buffer_size": 1000, "window": 5, "segment_length": 8, "burn_in": 8, "segment_batch_size": 3,
-         "decode_horizon": 4, "threads": 1}
+SMALL = {"hidden_sizes": [32, 32], "encoder_hidden": 16, "batch_size": 32, "context_batch_size": 32,
+         "buffer_size": 1000, "window": 5, "segment_length": 8, "burn_in": 8, "segment_batch_size": 3, "threads": 1}
 CASES = {
     "sac_autograd": {"algo": "sac", "sac_update": "autograd"},
     "sac_fused": {"algo": "sac"},
