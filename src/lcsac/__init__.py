@@ -8,7 +8,7 @@
 
 from lcsac import envs  # registers lcsac/PointGoal-v0 with Gymnasium
 from lcsac.config import Config, ConfigError
-from lcsac.trainer import LCSAC
+from lcsac.training.trainer import LCSAC
 
 __version__ = "0.1.0"
 __all__ = ["LCSAC", "Config", "ConfigError", "envs", "__version__"]

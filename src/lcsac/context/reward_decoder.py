@@ -37,7 +37,7 @@ import torch
 import torch.nn.functional as F
 from torch import Tensor, nn
 
-from lcsac.layers import data_linear
+from lcsac.ops.fast_linear import data_linear
 
 
 class RewardDecoder(nn.Module):

@@ -14,7 +14,7 @@ from dataclasses import dataclass
 import torch
 from torch import Tensor, nn
 
-from lcsac.layers import data_linear
+from lcsac.ops.fast_linear import data_linear
 
 LOG_STD_MIN, LOG_STD_MAX = -20.0, 2.0
 # `beta_presquash` penalises the squash's input beyond ±this (|c| = tanh 2 ≈ 0.96, where tanh' ≈ 0.07): an

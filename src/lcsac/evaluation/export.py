@@ -21,8 +21,8 @@ from pathlib import Path
 import torch
 from torch import Tensor, nn
 
-from lcsac.agent import Agent
-from lcsac.context import ContextHistory
+from lcsac.algorithms.agent_old import Agent
+from lcsac.context.history import ContextHistory
 
 META_FILE = "lcsac.json"
 

@@ -6,7 +6,7 @@ import csv
 import os
 from pathlib import Path
 
-from lcsac.run_files import EVAL, TENSORBOARD, TRAIN
+from lcsac.training.run_dir import EVAL, TENSORBOARD, TRAIN
 
 EVAL_COLUMNS = ["step", "return_mean", "return_std", "success_mean", "probe_r2", "wall_s"]
 

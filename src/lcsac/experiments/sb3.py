@@ -15,10 +15,13 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from lcsac import checkpoint, envs, lock, run_files
+from lcsac import envs
+from lcsac.training import checkpoint
+from lcsac.training import lock
+from lcsac.training import run_dir as run_files
 from lcsac.config import SB3_ALGOS, Config, ConfigError
-from lcsac.evaluation import evaluate, make_eval_env
-from lcsac.logger import RunLogger
+from lcsac.evaluation.evaluate import evaluate, make_eval_env
+from lcsac.training.logger import RunLogger
 
 
 class _Predictor:
@@ -47,7 +50,7 @@ def make_trainer(config: Config):
     """The trainer for `config.algo`: `LCSAC` for lcsac and sac, a `Baseline` for sb3-*."""
     if config.algo in SB3_ALGOS:
         return Baseline(config)
-    from lcsac.trainer import LCSAC
+    from lcsac.training.trainer import LCSAC
 
     return LCSAC(config)
 

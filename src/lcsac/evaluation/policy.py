@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from lcsac.agent import Agent
+from lcsac.algorithms.agent_old import Agent
 
 
 class PolicyUsageError(RuntimeError):

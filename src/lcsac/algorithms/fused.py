@@ -29,9 +29,9 @@ import warnings
 import torch
 from torch import Tensor
 
-from lcsac.kernels import adam_step, is_plain_adam, layer_norm, layer_norm_backward, relu_backward
-from lcsac.layers import weight_grad
-from lcsac.sac import LOG_STD_MAX, LOG_STD_MIN, SAC, Actor, Batch, EnsembleLayerNorm, EnsembleLinear, TwinCritic
+from lcsac.ops.kernels import adam_step, is_plain_adam, layer_norm, layer_norm_backward, relu_backward
+from lcsac.ops.fast_linear import weight_grad
+from lcsac.algorithms.networks import LOG_STD_MAX, LOG_STD_MIN, SAC, Actor, Batch, EnsembleLayerNorm, EnsembleLinear, TwinCritic
 
 
 class FusedUpdate:

@@ -10,11 +10,11 @@ import gymnasium as gym
 import numpy as np
 
 from lcsac import envs
-from lcsac.agent import Agent
+from lcsac.algorithms.agent_old import Agent
 from lcsac.config import Config, ConfigError
-from lcsac.context import ContextHistory
-from lcsac.encoder import ContextEncoder
-from lcsac.probe import probe_r2
+from lcsac.context.history import ContextHistory
+from lcsac.context.encoder import ContextEncoder
+from lcsac.context.probe import probe_r2
 
 EVAL_RESET_OFFSET = 1_000_003  # an evaluation env's first reset seed is the run's seed plus this
 

@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from lcsac.figures import pyplot
+from lcsac.experiments.figures import pyplot
 
 RIDGE = 1e-2  # on standardised features, relative to the number of samples
 # Each dimension's R² is floored here: with few episodes a probe that extrapolates to a task the fitting half

@@ -18,7 +18,7 @@ from typing import Any
 import numpy as np
 import torch
 
-from lcsac.run_files import AGENT, BUFFERS, META, OLD, TMP
+from lcsac.training.run_dir import AGENT, BUFFERS, META, OLD, TMP
 
 FORMAT_VERSION = 2
 

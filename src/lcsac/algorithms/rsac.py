@@ -18,9 +18,9 @@ import copy
 import torch
 from torch import Tensor, nn
 
-from lcsac import kernels
-from lcsac.encoder import ContextEncoder
-from lcsac.sac import SAC
+from lcsac.ops import kernels
+from lcsac.context.encoder import ContextEncoder
+from lcsac.algorithms.networks import SAC
 
 
 def masked_mean(x: Tensor, mask: Tensor) -> Tensor:

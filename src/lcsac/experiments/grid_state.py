@@ -12,13 +12,14 @@ from pathlib import Path
 
 import yaml
 
-from lcsac import lock, run_files
+from lcsac.training import lock
+from lcsac.training import run_dir as run_files
 from lcsac.config import Config
-from lcsac.plotting import read_eval
+from lcsac.experiments.plotting import read_eval
 
 
 def checkpoint_meta(run_dir: Path) -> dict | None:
-    from lcsac import checkpoint
+    from lcsac.training import checkpoint
 
     found = checkpoint.find(run_dir / run_files.CHECKPOINT)
     return None if found is None else json.loads((found / run_files.META).read_text())
@@ -88,7 +89,7 @@ def config_mismatch(meta: dict | None, config: Config) -> str | None:
     """Why the run whose checkpoint `meta` is is not the grid's run (its checkpoint was made with other
     fields: a default or the experiment file changed since), or None. Only steps, device and threads may
     differ."""
-    from lcsac.trainer import config_changes
+    from lcsac.training.trainer import config_changes
 
     if meta is None:
         return None

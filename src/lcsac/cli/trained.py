@@ -10,12 +10,12 @@ import sys
 import numpy as np
 
 from lcsac.config import ConfigError
-from lcsac.trainer import LCSAC
+from lcsac.training.trainer import LCSAC
 
 
 def load_for_eval(args: argparse.Namespace) -> LCSAC:
     """The run's model, its evaluation environment replaced by `--env` where one is given."""
-    from lcsac.evaluation import make_eval_env
+    from lcsac.evaluation.evaluate import make_eval_env
 
     model = LCSAC.load(args.run_dir, device=args.device)
     if model.step < model.config.steps:  # a run stopped early, still going, or a stray copy: say so
@@ -35,7 +35,7 @@ def load_for_eval(args: argparse.Namespace) -> LCSAC:
 def eval_command(args: argparse.Namespace) -> int:
     """`lcsac eval`: the final checkpoint's evaluation as one JSON line (with `--swap-contexts`, also the
     same episodes acting on other episodes' contexts), kept in `--out` with where it came from."""
-    from lcsac.evaluation import context_use, eval_reset_seed
+    from lcsac.evaluation.evaluate import context_use, eval_reset_seed
 
     if args.episodes is not None and args.episodes < 1:
         raise ConfigError(f"--episodes={args.episodes}: must be >= 1")
@@ -53,7 +53,8 @@ def eval_command(args: argparse.Namespace) -> int:
 
 
 def rollout_command(args: argparse.Namespace) -> int:
-    from lcsac import figures, rollout
+    from lcsac.experiments.grid import figures
+    from lcsac.evaluation.evaluate import rollout
 
     if args.episodes < 1:
         raise ConfigError(f"--episodes={args.episodes}: must be >= 1")
@@ -83,7 +84,7 @@ def rollout_command(args: argparse.Namespace) -> int:
 
 
 def export_command(args: argparse.Namespace) -> int:
-    from lcsac.export import export_policy
+    from lcsac.evaluation.export import export_policy
 
     model = LCSAC.load(args.run_dir, device="cpu")
     meta = export_policy(model.agent, args.out)

@@ -12,14 +12,16 @@ import shutil
 import sys
 from pathlib import Path
 
-from lcsac import grid_state, lock, run_files
-from lcsac.baselines import make_trainer
-from lcsac.checkpoint import CheckpointError
+from lcsac.experiments.grid import grid_state
+from lcsac.training import lock
+from lcsac.training import run_dir as run_files
+from lcsac.experiments.sb3 import make_trainer
+from lcsac.training.checkpoint import CheckpointError
 from lcsac.config import SB3_ALGOS, Config, ConfigError
-from lcsac.config_help import describe_fields
+from lcsac.config.help import describe_fields
 from lcsac.envs import EnvError, describe
-from lcsac.trainer import LCSAC, TrainingError
-from lcsac.use import eval_command, export_command, load_for_eval, rollout_command
+from lcsac.training.trainer import LCSAC, TrainingError
+from lcsac.cli.trained import eval_command, export_command, load_for_eval, rollout_command
 
 
 class _Parser(argparse.ArgumentParser):
@@ -215,9 +217,9 @@ def _prepare_out(out: Path, force: bool, checkpoint_bytes: int) -> None:
 def _probe(args: argparse.Namespace) -> int:
     import torch
 
-    from lcsac.encoder import ContextEncoder
-    from lcsac.evaluation import ContextSamples
-    from lcsac.probe import context_spread, plot_contexts
+    from lcsac.context.encoder import ContextEncoder
+    from lcsac.evaluation.evaluate import ContextSamples
+    from lcsac.context.probe import context_spread, plot_contexts
 
     if args.episodes < 2:
         raise ConfigError(f"--episodes={args.episodes}: the probe needs >= 2 (it fits on half, scores on half)")
@@ -241,7 +243,7 @@ def _probe(args: argparse.Namespace) -> int:
     contexts, tasks, _ = samples.arrays()
     out = args.out or args.run_dir / "contexts.png"
     title = f"{env_id}, {args.run_dir.name}, step {model.step}: probe_r2 = {result['probe_r2']}"
-    from lcsac import figures
+    from lcsac.experiments.grid import figures
 
     figures.save(plot_contexts(contexts, tasks, title), out)
     spread = context_spread(contexts, squashed=agent.acting_encoder.squash)
@@ -257,8 +259,8 @@ def _report_probe(run_dir: Path, report: dict) -> None:
 
 
 def _run(args: argparse.Namespace) -> int:
-    from lcsac import experiments
-    from lcsac.trainer import available_cores
+    from lcsac.experiments.grid import grid as experiments
+    from lcsac.training.trainer import available_cores
 
     spec = experiments.load(args.experiment)
     runs = experiments.select(experiments.expand(spec, args.scale), args.only)
@@ -319,7 +321,7 @@ def _duration(seconds: float) -> str:
 def _figure(args: argparse.Namespace):
     import yaml
 
-    from lcsac import plotting
+    from lcsac.experiments.grid import plotting
 
     curves = plotting.collect(args.results, args.metric)
     if not curves:
@@ -334,7 +336,7 @@ def _figure(args: argparse.Namespace):
 
 
 def _plot(args: argparse.Namespace) -> int:
-    from lcsac import figures
+    from lcsac.experiments.grid import figures
 
     fig, _, table = _figure(args)
     out = args.out or args.results / f"{args.metric}.png"
@@ -347,7 +349,7 @@ def _plot(args: argparse.Namespace) -> int:
 def _summarize(args: argparse.Namespace) -> int:
     import csv
 
-    from lcsac import figures
+    from lcsac.experiments.grid import figures
 
     fig, rows, table = _figure(args)
     figures.save(fig, args.results / "summary.png")
@@ -362,7 +364,7 @@ def _summarize(args: argparse.Namespace) -> int:
         writer.writerows(rows)
     print(table)
     if args.targets:
-        from lcsac import targets
+        from lcsac.experiments.grid import suite_targets as targets
 
         found = targets.write(args.results, args.reference, args.metric)
         print(f"\n{found}" if found else "\nlcsac: no env with a SAC run: no targets to read", file=sys.stdout)

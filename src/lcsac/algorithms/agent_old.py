@@ -15,16 +15,16 @@ import numpy as np
 import torch
 from torch import Tensor
 
-from lcsac import objectives
-from lcsac.buffers import ContextBuffer, RLBuffer, SegmentBatch, WindowBatch
+from lcsac.context.history import objectives
+from lcsac.replay_buffers import ContextBuffer, RLBuffer, SegmentBatch, WindowBatch
 from lcsac.config import Config
-from lcsac.context import ContextHistory
-from lcsac.encoder import ContextEncoder
-from lcsac.fused import FusedUpdate
-from lcsac.kernels import adam, adam_step, lerp_
-from lcsac.probe import SATURATION
-from lcsac.rsac import RecurrentSAC
-from lcsac.sac import SAC, Batch
+from lcsac.context.history import ContextHistory
+from lcsac.context.encoder import ContextEncoder
+from lcsac.algorithms.fused import FusedUpdate
+from lcsac.ops.kernels import adam, adam_step, lerp_
+from lcsac.context.probe import SATURATION
+from lcsac.algorithms.rsac import RecurrentSAC
+from lcsac.algorithms.networks import SAC, Batch
 
 
 class Agent:

@@ -26,8 +26,8 @@ from typing import Protocol
 from torch import Tensor, nn
 
 from lcsac.config import Config
-from lcsac.contrastive import InfoNCE
-from lcsac.decoder import RewardDecoder
+from lcsac.context.infonce import InfoNCE
+from lcsac.context.reward_decoder import RewardDecoder
 
 
 class EncoderObjective(Protocol):

@@ -13,7 +13,7 @@ from dataclasses import dataclass
 import torch
 from torch import Tensor, nn
 
-from lcsac import kernels
+from lcsac.ops import kernels
 
 LOG_STD_MIN, LOG_STD_MAX = -5.0, 2.0
 

@@ -40,9 +40,10 @@ from pathlib import Path
 
 import yaml
 
-from lcsac import lock, run_files
+from lcsac.training import lock
+from lcsac.training import run_dir as run_files
 from lcsac.config import Config, ConfigError
-from lcsac.grid_state import checkpoint_meta, config_mismatch, record_failure, shorter, state_of
+from lcsac.experiments.grid_state import checkpoint_meta, config_mismatch, record_failure, shorter, state_of
 
 KEYS = {"name", "steps", "eval_every", "seeds", "base", "envs", "variants", "description"}
 
@@ -151,8 +152,8 @@ def run_one(run_dir: str, config: dict, threads: int) -> str:
 
 def _train_or_resume(path: Path, config: dict, threads: int) -> str:
     """`run_one`'s work, under the run's lock."""
-    from lcsac.baselines import make_trainer
-    from lcsac.trainer import LCSAC
+    from lcsac.experiments.sb3 import make_trainer
+    from lcsac.training.trainer import LCSAC
 
     meta = checkpoint_meta(path)
     state, config = state_of(meta), Config.from_dict({**config, "threads": threads})

@@ -14,7 +14,7 @@ from typing import Any
 
 import yaml
 
-from lcsac.config_fields import check_annotations, check_field, coerce
+from lcsac.config.field_checks import check_annotations, check_field, coerce
 
 
 class ConfigError(ValueError):

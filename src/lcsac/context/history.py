@@ -20,7 +20,7 @@ from __future__ import annotations
 import numpy as np
 import torch
 
-from lcsac.encoder import LOG_STD_MAX, LOG_STD_MIN, ContextDistribution, ContextEncoder
+from lcsac.context.encoder import LOG_STD_MAX, LOG_STD_MIN, ContextDistribution, ContextEncoder
 
 
 def _numpy(t: torch.Tensor) -> np.ndarray:

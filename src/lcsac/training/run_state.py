@@ -16,8 +16,8 @@ import numpy as np
 import torch
 from torch import Tensor
 
-from lcsac import checkpoint
-from lcsac.agent import Agent
+from lcsac.training import checkpoint
+from lcsac.algorithms.agent_old import Agent
 from lcsac.config import Config
 
 _TRANSIENT = {"saved": False}  # rebuilt on resume: a resumed run starts a new episode

@@ -24,13 +24,16 @@ import numpy as np
 import torch
 from tqdm import tqdm
 
-from lcsac import checkpoint, envs, lock, run_files
-from lcsac.agent import Agent
+from lcsac import envs
+from lcsac.training import checkpoint
+from lcsac.training import lock
+from lcsac.training import run_dir as run_files
+from lcsac.algorithms.agent_old import Agent
 from lcsac.config import READ_WHERE, RESOLVED, SB3_ALGOS, Config, ConfigError
-from lcsac.evaluation import ContextSamples, evaluate, make_eval_env
-from lcsac.logger import RunLogger
-from lcsac.policy import Policy
-from lcsac.run_state import RunState, restore_run, save_run
+from lcsac.evaluation.evaluate import ContextSamples, evaluate, make_eval_env
+from lcsac.training.logger import RunLogger
+from lcsac.evaluation.policy import Policy
+from lcsac.training.run_state import RunState, restore_run, save_run
 
 RESUMABLE_CHANGES = ("steps", "device", "threads")  # config fields a resume may change
 

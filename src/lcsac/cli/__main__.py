@@ -1,0 +1,5 @@
+"""`python -m lcsac.cli`."""
+
+from lcsac.cli import main
+
+raise SystemExit(main())
