@@ -12,7 +12,7 @@ import argparse
 
 import numpy as np
 
-from lcsac.buffers import ContextBuffer, RLBuffer
+from lcsac.replay_buffers import ContextBuffer, RLBuffer
 
 
 def rss_bytes() -> int:

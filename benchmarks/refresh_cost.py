@@ -20,7 +20,7 @@ import numpy as np
 def timed_refresh(size: int, threads: int) -> float:
     import torch
 
-    from lcsac.agent import Agent
+    from lcsac.algorithms.agent_old import Agent
     from lcsac.config import Config
 
     torch.set_num_threads(threads)

@@ -19,9 +19,9 @@ import time
 import numpy as np
 import torch
 
-from lcsac import kernels
-from lcsac.fused import FusedUpdate
-from lcsac.sac import LAYER_NORM_CHOICES, SAC, Batch
+from lcsac.ops import kernels
+from lcsac.algorithms.fused import FusedUpdate
+from lcsac.algorithms.networks import LAYER_NORM_CHOICES, SAC, Batch
 
 
 def make_sac(layer_norm: str = "none") -> SAC:

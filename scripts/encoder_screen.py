@@ -21,12 +21,12 @@ from dataclasses import dataclass
 import numpy as np
 import torch
 
-from lcsac.agent import Agent
+from lcsac.algorithms.agent_old import Agent
 from lcsac.config import Config
-from lcsac.context import ContextHistory
-from lcsac.encoder import ContextEncoder
-from lcsac.probe import context_spread, probe_r2
-from lcsac.trainer import LCSAC
+from lcsac.context.history import ContextHistory
+from lcsac.context.encoder import ContextEncoder
+from lcsac.context.probe import context_spread, probe_r2
+from lcsac.training.trainer import LCSAC
 
 
 @dataclass

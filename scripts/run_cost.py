@@ -20,9 +20,9 @@ from pathlib import Path
 
 import numpy as np
 
-from lcsac import run_files
+from lcsac.training import run_dir as run_files
 from lcsac.config import Config
-from lcsac.plotting import read_eval
+from lcsac.experiments.plotting import read_eval
 
 
 def row_seconds(train_csv: Path) -> tuple[np.ndarray, np.ndarray]:

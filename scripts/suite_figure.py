@@ -14,8 +14,8 @@ import argparse
 import functools
 from pathlib import Path
 
-from lcsac import figures
-from lcsac.plotting import Curve, collect, plot
+from lcsac.experiments import figures
+from lcsac.experiments.plotting import Curve, collect, plot
 
 ROOT = Path(__file__).resolve().parents[1]
 RESULTS = ROOT / "docs" / "results"

@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from lcsac.trainer import LCSAC
+from lcsac.training.trainer import LCSAC
 
 OFFSETS = [(0, 1), (1, 20), (20, 100), (100, 400), (400, 10**9)]
 

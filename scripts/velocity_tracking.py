@@ -16,8 +16,8 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from lcsac import rollout
-from lcsac.trainer import LCSAC
+from lcsac.evaluation import rollout
+from lcsac.training.trainer import LCSAC
 
 
 def tracking(run: Path, episodes: int) -> dict:

@@ -1,6 +1,6 @@
 import numpy as np
 
-from lcsac.buffers import ContextBuffer, RLBuffer
+from lcsac.replay_buffers import ContextBuffer, RLBuffer
 
 
 def fill(buffer: ContextBuffer, lengths: list[int]) -> list[tuple[int, int]]:

@@ -6,7 +6,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from lcsac.config import Config, ConfigError, check_annotations
-from lcsac.config_help import SECTIONS, describe_fields, sections
+from lcsac.config.help import SECTIONS, describe_fields, sections
 
 
 def test_sac_defaults_are_the_papers_and_the_preset_gives_the_rest():
@@ -43,7 +43,7 @@ def test_critic_layer_norm_auto_is_on_only_where_a_context_is_learned():
 
 
 def test_a_run_resumes_where_auto_resolves_as_it_ran_and_is_stopped_where_not():
-    from lcsac.trainer import config_changes
+    from lcsac.training.trainer import config_changes
 
     def changes(algo, saved):
         full = {**Config.from_dict({"algo": algo}).to_dict(), "critic_layer_norm": saved}  # as config.yaml holds it
@@ -60,7 +60,7 @@ def test_a_run_resumes_where_auto_resolves_as_it_ran_and_is_stopped_where_not():
 
 
 def test_context_squash_auto_is_tanh_but_none_for_rsac_and_old_rsac_runs_keep_their_tanh():
-    from lcsac.trainer import config_changes
+    from lcsac.training.trainer import config_changes
 
     assert [Config.from_dict({"algo": a}).squash for a in ("lcsac", "sac", "rsac")] == ["tanh", "tanh", "none"]
     assert Config.from_dict({"algo": "rsac", "context_squash": "tanh"}).squash == "tanh"  # explicit wins
@@ -79,7 +79,7 @@ def test_context_squash_auto_is_tanh_but_none_for_rsac_and_old_rsac_runs_keep_th
 
 
 def test_the_td_targets_context_is_read_by_lcsac_alone():
-    from lcsac.trainer import config_changes
+    from lcsac.training.trainer import config_changes
 
     for algo, change in (("lcsac", {"bootstrap_context": ("current", "start")}), ("sac", {}), ("rsac", {})):
         saved = Config.from_dict({**Config.from_dict({"algo": algo}).saved_dict(), "bootstrap_context": "current"},
@@ -94,7 +94,7 @@ def test_the_td_target_takes_c_at_an_episodes_first_step_and_old_runs_keep_takin
 
 
 def test_the_hinge_is_on_where_lcsac_has_the_tanh_and_old_runs_keep_running_without_it():
-    from lcsac.trainer import config_changes
+    from lcsac.training.trainer import config_changes
 
     weight = {a: Config.from_dict({"algo": a}).presquash_weight for a in ("lcsac", "sac", "rsac")}
     assert weight == {"lcsac": 1.0, "sac": 0.0, "rsac": 0.0}  # rsac's auto squash is none: no tanh input

@@ -6,8 +6,8 @@ import pytest
 import torch
 
 from lcsac import LCSAC
-from lcsac.context import ContextHistory, StepWeights
-from lcsac.encoder import ContextEncoder
+from lcsac.context.history import ContextHistory, StepWeights
+from lcsac.context.encoder import ContextEncoder
 
 
 @pytest.mark.parametrize("mode", ["window", "episode"])

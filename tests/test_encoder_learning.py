@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 import torch
 
-from lcsac.agent import Agent
+from lcsac.algorithms.agent_old import Agent
 from lcsac.config import Config
 from lcsac.envs import make
 
@@ -78,7 +78,7 @@ def test_a_bfloat16_encoder_update_learns_like_the_float32_one():
 
 
 def test_input_normalisation_uses_d_c_statistics_and_keeps_acting_and_training_one_protocol(tiny, tmp_path):
-    from lcsac.trainer import LCSAC as Model
+    from lcsac.training.trainer import LCSAC as Model
 
     model = Model(tiny(steps=700, encoder_input_norm=True, context_update_every=300, refresh_contexts=True))
     model.learn(out=tmp_path / "run")
@@ -99,7 +99,7 @@ def test_input_normalisation_uses_d_c_statistics_and_keeps_acting_and_training_o
 
 
 def test_refresh_budget_skips_encoder_bursts_whose_refresh_it_cannot_afford(tiny):
-    from lcsac.trainer import LCSAC as Model
+    from lcsac.training.trainer import LCSAC as Model
 
     # bursts every 200 steps from step 200; the k-th refresh covers 200k stored steps. With budget 2 a
     # burst runs while 200(1 + … + k) <= 2 · 200k, i.e. k <= 3: bursts at 200, 400, 600, then skipped until
@@ -117,7 +117,7 @@ def test_refresh_budget_skips_encoder_bursts_whose_refresh_it_cannot_afford(tiny
 
 
 def test_encoder_ema_is_what_acting_and_d_rl_use_and_moves_by_tau_per_update(tiny):
-    from lcsac.trainer import LCSAC as Model
+    from lcsac.training.trainer import LCSAC as Model
 
     model = Model(tiny(steps=1, encoder_ema=0.1))
     agent = model.agent

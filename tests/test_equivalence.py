@@ -10,11 +10,11 @@ import torch
 import torch.nn.functional as F
 from torch import nn
 
-from lcsac.agent import Agent
+from lcsac.algorithms.agent_old import Agent
 from lcsac.config import Config
 from lcsac.envs import make
-from lcsac.fused import FusedUpdate
-from lcsac.sac import SAC, Batch
+from lcsac.algorithms.fused import FusedUpdate
+from lcsac.algorithms.networks import SAC, Batch
 
 
 def linear_from_ensemble(layer, i: int) -> nn.Linear:

@@ -9,7 +9,12 @@ import pytest
 import torch
 import yaml
 
-from lcsac import LCSAC, checkpoint, experiments, figures, grid_state, plotting
+from lcsac import LCSAC
+from lcsac.training import checkpoint
+from lcsac.experiments import grid as experiments
+from lcsac.experiments import figures
+from lcsac.experiments import grid_state
+from lcsac.experiments import plotting
 from lcsac.cli import main
 from lcsac.config import ConfigError
 

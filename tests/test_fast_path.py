@@ -8,9 +8,9 @@ import pytest
 import torch
 from torch import nn
 
-from lcsac import kernels
-from lcsac.fused import FusedUpdate
-from lcsac.sac import SAC, Batch, TwinCritic
+from lcsac.ops import kernels
+from lcsac.algorithms.fused import FusedUpdate
+from lcsac.algorithms.networks import SAC, Batch, TwinCritic
 
 
 def make_sac(seed: int = 0, **kwargs) -> SAC:

@@ -7,10 +7,10 @@ import torch
 
 from lcsac import envs
 from lcsac.config import PAPER, Config
-from lcsac.config_help import DEPARTURES, paper_differences
-from lcsac.decoder import RewardDecoder
+from lcsac.config.help import DEPARTURES, paper_differences
+from lcsac.context.reward_decoder import RewardDecoder
 from lcsac.envs.wrappers import TransitionHistory
-from lcsac.probe import probe_r2, quadratic_features
+from lcsac.context.probe import probe_r2, quadratic_features
 
 
 def test_probe_is_near_one_for_a_linear_code_of_the_task_and_near_zero_for_noise():
@@ -95,7 +95,7 @@ def test_history_observation_holds_exactly_the_k_transitions_before_t():
 
 
 def test_history_length_reaches_the_agent(tiny):
-    from lcsac.trainer import LCSAC
+    from lcsac.training.trainer import LCSAC
 
     model = LCSAC(tiny(algo="sac", history_length=2, steps=10))
     assert model.agent.obs_dim == 2 + 2 * 5
@@ -132,7 +132,7 @@ def test_reward_objective_trains_the_encoder_and_its_gradient_reaches_it():
 
 
 def test_refreshed_contexts_are_those_of_the_current_encoder(tiny):
-    from lcsac.trainer import LCSAC
+    from lcsac.training.trainer import LCSAC
 
     model = LCSAC(tiny(steps=700, buffer_size=500, context_update_every=100, refresh_contexts=True))
     model.learn()  # the ring has wrapped: some steps' predecessors have left the FIFO
@@ -169,7 +169,7 @@ def test_defaults_differ_from_the_paper_only_where_a_reason_is_recorded():
 
 
 def test_warmup_burst_runs_once_at_update_start_before_any_sac_update(tiny):
-    from lcsac.trainer import LCSAC
+    from lcsac.training.trainer import LCSAC
 
     model = LCSAC(tiny(steps=450, update_start=200, context_warmup_updates=7, context_update_every=10**6,
                        refresh_contexts=True))
@@ -189,7 +189,7 @@ def test_a_short_run_with_the_defaults_carries_the_goal_far_better_than_a_frozen
     this test had, it was fragile: seed 0 0.64 against 0.48 (2 threads), 0.77 against 0.48 (1 thread); seed 2
     0.48 against 0.44 with a return no better than the frozen encoder's, even at 15,000 steps. (At 5000 steps
     the two probes can still be level: a random LSTM's features say something about the goal.)"""
-    from lcsac.trainer import LCSAC
+    from lcsac.training.trainer import LCSAC
     from tests.conftest import THREADS
 
     cfg = Config(steps=10_000, eval_every=10_000, eval_episodes=60, threads=THREADS)
@@ -199,7 +199,7 @@ def test_a_short_run_with_the_defaults_carries_the_goal_far_better_than_a_frozen
 
 
 def test_context_spread_tells_a_dead_encoder_from_a_live_one():
-    from lcsac.probe import context_spread
+    from lcsac.context.probe import context_spread
 
     dead = np.tile([1.0, -1.0, 0.5], (6, 1))  # every context the same, two entries saturated
     assert context_spread(dead) == {"context_std": 0.0, "saturated": round(2 / 3, 4)}
@@ -209,7 +209,7 @@ def test_context_spread_tells_a_dead_encoder_from_a_live_one():
 
 
 def test_probe_split_puts_each_repeated_task_in_both_halves():
-    from lcsac.probe import _fitting_episodes
+    from lcsac.context.probe import _fitting_episodes
 
     # episodes 0..5 with tasks A A B B C C: alternating by order would fit 0, 2, 4 and score 1, 3, 5 (fine),
     # but tasks A B B A C C would fit A, B, C and score B, A, C only by luck; stratified it always does
@@ -220,7 +220,7 @@ def test_probe_split_puts_each_repeated_task_in_both_halves():
 
 
 def test_episode_mode_refresh_gives_back_the_contexts_acted_with_and_follows_the_encoder(tiny):
-    from lcsac.trainer import LCSAC
+    from lcsac.training.trainer import LCSAC
 
     model = LCSAC(tiny(steps=460, update_start=10_000, buffer_size=300, context_mode="episode",
                        refresh_contexts=True, eval_every=10_000))

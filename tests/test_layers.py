@@ -3,8 +3,8 @@
 import torch
 import torch.nn.functional as F
 
-from lcsac.decoder import RewardDecoder
-from lcsac.layers import data_linear
+from lcsac.context.reward_decoder import RewardDecoder
+from lcsac.ops.fast_linear import data_linear
 
 
 def test_data_linear_gives_linear_values_and_gradients():

@@ -12,9 +12,12 @@ from pathlib import Path
 import pytest
 import yaml
 
-from lcsac import LCSAC, experiments, grid_state, lock
+from lcsac import LCSAC
+from lcsac.experiments import grid as experiments
+from lcsac.experiments import grid_state
+from lcsac.training import lock
 from lcsac.cli import main
-from lcsac.lock import LOCK_FILE, DirectoryLock, LockError
+from lcsac.training.lock import LOCK_FILE, DirectoryLock, LockError
 
 CLI = [sys.executable, "-m", "lcsac.cli"]
 SMALL = ["--set", "hidden_sizes=[16,16]", "--set", "encoder_hidden=8", "--set", "update_start=200",
@@ -162,7 +165,7 @@ def test_status_of_a_results_directory(tiny, tmp_path, capsys):
     partial._stop.set()  # as Ctrl-C does: stop at the first episode end, with a checkpoint
     partial.learn(out=env / "partial" / "seed0")
     assert partial.interrupted
-    from lcsac.grid_state import record_failure
+    from lcsac.experiments.grid_state import record_failure
     LCSAC(tiny(algo="sac", steps=100)).learn(out=env / "failed" / "seed0")
     meta = env / "failed" / "seed0" / "checkpoint" / "meta.json"
     meta.write_text(json.dumps({**json.loads(meta.read_text()), "complete": False}))

@@ -10,10 +10,12 @@ import torch
 import yaml
 from torch import nn
 
-from lcsac import LCSAC, envs, grid_state, objectives
+from lcsac import LCSAC, envs
+from lcsac.experiments import grid_state
+from lcsac.context import objectives
 from lcsac.config import Config
-from lcsac.contrastive import InfoNCE
-from lcsac.decoder import RewardDecoder
+from lcsac.context.infonce import InfoNCE
+from lcsac.context.reward_decoder import RewardDecoder
 
 
 def test_every_config_choice_has_an_objective_and_every_objective_a_choice():
@@ -204,7 +206,7 @@ def test_state_fields_where_nothing_reads_them_are_no_change():
     """state_var_floor and state_targets act only through the state decoder (beta_state > 0), beta_state only
     through the reward decoder of LC-SAC: a difference where neither config reads them is the same run, and
     is a change as soon as one of them does."""
-    from lcsac.trainer import config_changes
+    from lcsac.training.trainer import config_changes
 
     no_state = Config.from_dict({"beta_state": 0.0, "state_var_floor": 0.0, "state_targets": "raw"})
     assert config_changes(no_state, Config.from_dict({"beta_state": 0.0})) == {}

@@ -13,10 +13,11 @@ import numpy as np
 import pytest
 import torch
 
-from lcsac import LCSAC, checkpoint
-from lcsac.checkpoint import CheckpointError
+from lcsac import LCSAC
+from lcsac.training import checkpoint
+from lcsac.training.checkpoint import CheckpointError
 from lcsac.cli import main
-from lcsac.trainer import TrainingError
+from lcsac.training.trainer import TrainingError
 
 CLI = [sys.executable, "-m", "lcsac.cli"]
 # Episodes of PointGoal are 50 steps, so a checkpoint lands exactly every `checkpoint_every` steps.

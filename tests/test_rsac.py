@@ -6,9 +6,9 @@ import pytest
 import torch
 
 from lcsac import LCSAC, Config
-from lcsac.buffers import ContextBuffer, SegmentBatch
-from lcsac.rsac import RecurrentSAC
-from lcsac.sac import SAC
+from lcsac.replay_buffers import ContextBuffer, SegmentBatch
+from lcsac.algorithms.rsac import RecurrentSAC
+from lcsac.algorithms.networks import SAC
 
 OBS, ACT = 2, 1
 

@@ -5,8 +5,9 @@ import dataclasses
 
 import torch
 
-from lcsac import LCSAC, checkpoint
-from lcsac.run_state import RunState, restore_run, save_run
+from lcsac import LCSAC
+from lcsac.training import checkpoint
+from lcsac.training.run_state import RunState, restore_run, save_run
 
 FORMAT_2_KEYS = {"format_version", "lcsac_version", "step", "config", "complete", "mid_episode", "seeded",
                  "next_checkpoint", "episode_returns", "eval_history", "log_rows", "wall_s", "rng"}

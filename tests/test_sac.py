@@ -3,7 +3,7 @@ import pytest
 import torch
 
 from lcsac import LCSAC
-from lcsac.sac import SAC, Batch, TwinCritic
+from lcsac.algorithms.networks import SAC, Batch, TwinCritic
 
 
 def make_sac(context_dim=3, **kw) -> SAC:

@@ -9,7 +9,7 @@ import test_targets  # its run(): a hand-made <env>/<variant>/seed<k>/eval.csv
 import torch
 
 from lcsac.cli import main
-from lcsac.trainer import LCSAC
+from lcsac.training.trainer import LCSAC
 
 ROOT = Path(__file__).resolve().parents[1]
 

@@ -7,7 +7,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from lcsac import targets
+from lcsac.experiments import suite_targets as targets
 from lcsac.cli import main
 
 

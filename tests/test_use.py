@@ -10,9 +10,9 @@ import torch
 
 from lcsac import LCSAC
 from lcsac.cli import main
-from lcsac.evaluation import evaluate, make_eval_env
-from lcsac.export import export_policy
-from lcsac.policy import PolicyUsageError
+from lcsac.evaluation.evaluate import evaluate, make_eval_env
+from lcsac.evaluation.export import export_policy
+from lcsac.evaluation.policy import PolicyUsageError
 
 
 def trained(tiny, algo, **fields):
@@ -82,7 +82,7 @@ def test_misuse_is_refused_with_a_message(tiny):
 def test_rollout_picture_has_one_trajectory_per_episode(tiny, tmp_path, capsys):
     model = LCSAC(tiny(steps=300, update_start=150, eval_every=10_000))
     model.learn(out=tmp_path / "run")
-    from lcsac import rollout
+    from lcsac.evaluation import rollout
 
     episodes = rollout.run_episodes(model.policy(), model.eval_env, 4)
     fig = rollout.plot_point_trajectories(episodes, model.eval_env, "t")
@@ -218,7 +218,7 @@ class _ActsOnItsContext:
 
 
 def test_swapping_contexts_costs_a_policy_what_acting_on_another_task_does():
-    from lcsac.evaluation import context_use
+    from lcsac.evaluation.evaluate import context_use
 
     result = context_use(_ActsOnItsContext(), _TaskInView(), episodes=3, reset_seed=0)
     # each pass: the seeded reset draws task 1, the episodes tasks 2-4. Own: −task on the first step
@@ -234,7 +234,7 @@ def test_swapping_contexts_costs_a_policy_what_acting_on_another_task_does():
 
 def test_a_policy_that_ignores_its_context_loses_exactly_nothing(tiny):
     """Both passes replay the same episodes (the dynamics redrawn within them too), so the loss is paired."""
-    from lcsac.evaluation import context_use, make_eval_env
+    from lcsac.evaluation.evaluate import context_use, make_eval_env
 
     model = LCSAC(tiny(algo="lcsac", env="lcsac/PointDynamics-v0?every=7"))
     agent, env = model.agent, make_eval_env(model.config)

@@ -15,7 +15,7 @@ import numpy as np
 import torch
 from torch import Tensor
 
-from lcsac.context.history import objectives
+from lcsac.context import objectives
 from lcsac.replay_buffers import ContextBuffer, RLBuffer, SegmentBatch, WindowBatch
 from lcsac.config import Config
 from lcsac.context.history import ContextHistory

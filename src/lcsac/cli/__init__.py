@@ -12,7 +12,7 @@ import shutil
 import sys
 from pathlib import Path
 
-from lcsac.experiments.grid import grid_state
+from lcsac.experiments import grid_state
 from lcsac.training import lock
 from lcsac.training import run_dir as run_files
 from lcsac.experiments.sb3 import make_trainer
@@ -243,7 +243,7 @@ def _probe(args: argparse.Namespace) -> int:
     contexts, tasks, _ = samples.arrays()
     out = args.out or args.run_dir / "contexts.png"
     title = f"{env_id}, {args.run_dir.name}, step {model.step}: probe_r2 = {result['probe_r2']}"
-    from lcsac.experiments.grid import figures
+    from lcsac.experiments import figures
 
     figures.save(plot_contexts(contexts, tasks, title), out)
     spread = context_spread(contexts, squashed=agent.acting_encoder.squash)
@@ -259,7 +259,7 @@ def _report_probe(run_dir: Path, report: dict) -> None:
 
 
 def _run(args: argparse.Namespace) -> int:
-    from lcsac.experiments.grid import grid as experiments
+    from lcsac.experiments import grid as experiments
     from lcsac.training.trainer import available_cores
 
     spec = experiments.load(args.experiment)
@@ -321,7 +321,7 @@ def _duration(seconds: float) -> str:
 def _figure(args: argparse.Namespace):
     import yaml
 
-    from lcsac.experiments.grid import plotting
+    from lcsac.experiments import plotting
 
     curves = plotting.collect(args.results, args.metric)
     if not curves:
@@ -336,7 +336,7 @@ def _figure(args: argparse.Namespace):
 
 
 def _plot(args: argparse.Namespace) -> int:
-    from lcsac.experiments.grid import figures
+    from lcsac.experiments import figures
 
     fig, _, table = _figure(args)
     out = args.out or args.results / f"{args.metric}.png"
@@ -349,7 +349,7 @@ def _plot(args: argparse.Namespace) -> int:
 def _summarize(args: argparse.Namespace) -> int:
     import csv
 
-    from lcsac.experiments.grid import figures
+    from lcsac.experiments import figures
 
     fig, rows, table = _figure(args)
     figures.save(fig, args.results / "summary.png")
@@ -364,7 +364,7 @@ def _summarize(args: argparse.Namespace) -> int:
         writer.writerows(rows)
     print(table)
     if args.targets:
-        from lcsac.experiments.grid import suite_targets as targets
+        from lcsac.experiments import suite_targets as targets
 
         found = targets.write(args.results, args.reference, args.metric)
         print(f"\n{found}" if found else "\nlcsac: no env with a SAC run: no targets to read", file=sys.stdout)

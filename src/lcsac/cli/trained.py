@@ -53,8 +53,8 @@ def eval_command(args: argparse.Namespace) -> int:
 
 
 def rollout_command(args: argparse.Namespace) -> int:
-    from lcsac.experiments.grid import figures
-    from lcsac.evaluation.evaluate import rollout
+    from lcsac.experiments import figures
+    from lcsac.evaluation import rollout
 
     if args.episodes < 1:
         raise ConfigError(f"--episodes={args.episodes}: must be >= 1")
