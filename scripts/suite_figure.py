@@ -14,7 +14,7 @@ import argparse
 import functools
 from pathlib import Path
 
-from lcsac.experiments import figures
+from lcsac import figures
 from lcsac.experiments.plotting import Curve, collect, plot
 
 ROOT = Path(__file__).resolve().parents[1]

@@ -12,7 +12,7 @@ import yaml
 from lcsac import LCSAC
 from lcsac.training import checkpoint
 from lcsac.experiments import grid as experiments
-from lcsac.experiments import figures
+from lcsac import figures
 from lcsac.experiments import grid_state
 from lcsac.experiments import plotting
 from lcsac.cli import main

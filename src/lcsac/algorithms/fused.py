@@ -1,24 +1,19 @@
-"""`SAC.update` with its backward passes written out by hand: the same step, with fewer operations.
+"""The SAC step of `losses.update` with its backward passes written out by hand: the same numbers, fewer
+operations (a guarded accelerator; `losses` stays the readable reference).
 
 Eager autograd spends almost as long recording and dispatching its ~150 small operations per SAC step as
 the matrix products take. This module computes the same gradients directly (paper eqs. 6-8, with the
 chain rule spelled out below) and hands them to the same fused Adam kernel without the optimiser's
-Python wrapping (`SAC.update`'s 6 ms become about 4.5 ms on 2 CPU cores). It also runs the actor once
-on [s'; s] (the actor does not change between the target and the policy step) and skips every gradient
-nobody uses: no input gradients for the first layers, no critic weight-gradients in the policy step, only
-the action columns of the critic's input gradient.
-
-With `compile=True` the two phases (policy evaluation, policy improvement) go through `torch.compile`,
-which fuses their pointwise operations around the same matrix products (about 20 % faster on 2 CPU
-cores, about 5 s to compile, and a C++ compiler needed; without one it warns and runs uncompiled).
-`tests/test_equivalence.py` checks that it gives the parameters of `SAC.update` and of a textbook
-reference to 1e-5, compiled or not. Config `sac_update=autograd` selects the readable version instead.
+Python wrapping. It also runs the actor once on [s'; s] (the actor does not change between the target and
+the policy step) and skips every gradient nobody uses: no input gradients for the first layers, no critic
+weight-gradients in the policy step, only the action columns of the critic's input gradient.
+`tests/test_equivalence.py` checks it against `losses.update` and a textbook reference to 1e-5.
 
 Guarded: it knows one network layout (Linear-ReLU actor trunk with mean and log-σ heads, ensemble
-critics on concat(s, c, a), with or without LayerNorm before each hidden ReLU). At construction it checks
-the SAC module is that layout, numerically as well (a probe batch through both forwards); if not, it warns
-once and every call runs `SAC.update`. The private PyTorch kernels it uses sit behind `lcsac.kernels`,
-which falls back to public API.
+critics on concat(s, c, a), with or without LayerNorm before each hidden ReLU) and contexts stored in the
+batch. At construction it checks the networks are that layout, numerically as well (a probe batch through
+both forwards); if not, it warns once and every call runs `losses.update`. The private PyTorch kernels it
+uses sit behind `lcsac.ops.kernels`, which falls back to public API.
 """
 
 from __future__ import annotations
@@ -31,36 +26,32 @@ from torch import Tensor
 
 from lcsac.ops.kernels import adam_step, is_plain_adam, layer_norm, layer_norm_backward, relu_backward
 from lcsac.ops.fast_linear import weight_grad
-from lcsac.algorithms.networks import LOG_STD_MAX, LOG_STD_MIN, SAC, Actor, Batch, EnsembleLayerNorm, EnsembleLinear, TwinCritic
+from lcsac.algorithms import losses
+from lcsac.algorithms.losses import Batch, Optimizers
+from lcsac.algorithms.networks import LOG_STD_MAX, LOG_STD_MIN, Actor, EnsembleLayerNorm, EnsembleLinear, SACNetworks, TwinCritic
 
 
 class FusedUpdate:
-    """Callable like `SAC.update`; shares (does not copy) the SAC module's parameters and optimisers.
+    """Callable like `losses.update` on a batch with stored contexts; shares (does not copy) the networks'
+    parameters and the optimisers.
 
-    `unsupported` is None, or why this SAC module is not the layout the hand-written gradients are for
-    (then every call runs `SAC.update`).
+    `unsupported` is None, or why these networks are not the layout the hand-written gradients are for
+    (then every call runs `losses.update`).
     """
 
-    def __init__(self, sac: SAC, compile: bool = False) -> None:
-        self.sac = sac
-        self.compiled = False
-        self.unsupported = _layout_problem(sac)
+    def __init__(self, nets: SACNetworks, optimizers: Optimizers) -> None:
+        self.sac, self.optimizers = nets, optimizers
+        self.unsupported = _layout_problem(nets, optimizers)
         if self.unsupported is None:
-            actor = sac.actor
+            actor = nets.actor
             self.trunk = [m for m in actor.trunk if isinstance(m, torch.nn.Linear)]
             self.heads = [actor.mean, actor.log_std]
-            self.critic, self.critic_norms = list(sac.critic.layers), sac.critic.norm_at
-            self.target, self.target_norms = list(sac.critic_target.layers), sac.critic_target.norm_at
+            self.critic, self.critic_norms = list(nets.critic.layers), nets.critic.norm_at
+            self.target, self.target_norms = list(nets.critic_target.layers), nets.critic_target.norm_at
             self.unsupported = self._forward_mismatch()
         if self.unsupported is not None:
-            warnings.warn(f"sac_update=fused: {self.unsupported}; running the autograd SAC update instead "
+            warnings.warn(f"fused SAC update: {self.unsupported}; running the autograd SAC update instead "
                           "(same maths, slower)", RuntimeWarning, stacklevel=2)
-            return
-        self.evaluation, self.improvement = self._policy_evaluation, self._policy_improvement
-        self.compiled = compile
-        if compile:  # the two phases hold every matrix product and pointwise op; Adam stays outside
-            self.evaluation = torch.compile(self._policy_evaluation, dynamic=False)
-            self.improvement = torch.compile(self._policy_improvement, dynamic=False)
 
     @torch.no_grad()
     def _forward_mismatch(self) -> str | None:
@@ -85,42 +76,29 @@ class FusedUpdate:
 
     def __call__(self, b: Batch) -> dict[str, Tensor]:
         if self.unsupported is not None:
-            return self.sac.update(b)
+            return losses.update(self.sac, self.optimizers, b, losses.StoredContexts(b),
+                                 list(self.sac.actor.parameters()))
         return self._step(b)
 
     @torch.no_grad()  # no autograd graph at all: every gradient below is explicit
     def _step(self, b: Batch) -> dict[str, Tensor]:
-        sac = self.sac
+        sac, optimizers = self.sac, self.optimizers
         n_batch, act_dim = b.act.shape
         alpha = sac.alpha
         eps = b.act.new_empty(2 * n_batch, act_dim)  # noise for a' ~ π(s') and a ~ π(s)
-        eps[:n_batch].normal_()  # the draws of SAC.update, in its order
+        eps[:n_batch].normal_()  # the draws of losses.update, in its order
         eps[n_batch:].normal_()
 
-        loss_q, critic_grads, saved = self._run("evaluation", b.context, b.obs, b.act, b.rew, b.next_context,
-                                                b.next_obs, b.terminated, eps, alpha)
-        adam_step(sac.q_optimizer, critic_grads)
-        loss_pi, actor_grads, q_pi, log_pi = self._run("improvement", b.context, b.obs, eps, alpha, *saved)
-        adam_step(sac.pi_optimizer, actor_grads)
-        if sac.alpha_optimizer is not None:  # J(α) = −mean(log α (log π + H̄)), gradient in closed form
-            adam_step(sac.alpha_optimizer, [-(log_pi + sac.target_entropy).mean()])
+        loss_q, critic_grads, saved = self._policy_evaluation(b.context, b.obs, b.act, b.rew, b.next_context,
+                                                              b.next_obs, b.terminated, eps, alpha)
+        adam_step(optimizers.q, critic_grads)
+        loss_pi, actor_grads, q_pi, log_pi = self._policy_improvement(b.context, b.obs, eps, alpha, *saved)
+        adam_step(optimizers.pi, actor_grads)
+        if optimizers.alpha is not None:  # J(α) = −mean(log α (log π + H̄)), gradient in closed form
+            adam_step(optimizers.alpha, [-(log_pi + sac.target_entropy).mean()])
         sac.soft_update()  # φ̄ ← τ φ + (1 − τ) φ̄
         return {"loss_q": loss_q, "loss_pi": loss_pi, "alpha": sac.alpha, "q_mean": q_pi.mean(),
                 "entropy": -log_pi.mean()}
-
-    def _run(self, phase: str, *args):
-        """Run a phase, compiled if asked; if compiling fails (no C++ compiler, an unsupported setup),
-        warn once and go on uncompiled: the phases are pure functions, so nothing is half done."""
-        try:
-            return getattr(self, phase)(*args)
-        except Exception as err:
-            if not self.compiled:
-                raise
-            warnings.warn(f"torch.compile of the SAC update failed ({type(err).__name__}: {str(err)[:200]}); "
-                          "running it uncompiled (same numbers, slower)", RuntimeWarning, stacklevel=3)
-            self.compiled = False
-            self.evaluation, self.improvement = self._policy_evaluation, self._policy_improvement
-            return getattr(self, phase)(*args)
 
     def _policy_evaluation(self, context, obs, act, rew, next_context, next_obs, terminated, eps, alpha):
         """J_Q and its critic gradients (eqs. 6-7), with the actor run once on [s'; s] (it does not change
@@ -243,7 +221,7 @@ class FusedUpdate:
         return layer_norm_backward(g_norm * self.critic_norms[k - 1].weight, *normed[k - 1]), g_norm
 
 
-def _layout_problem(sac: SAC) -> str | None:
+def _layout_problem(sac: SACNetworks, optimizers: Optimizers) -> str | None:
     """None if `sac` has the network and optimiser types and layer lists the hand-written gradients are
     for; else what differs (`FusedUpdate._forward_mismatch` then checks the numbers)."""
     actor, critics = sac.actor, (sac.critic, sac.critic_target)
@@ -260,11 +238,11 @@ def _layout_problem(sac: SAC) -> str | None:
         return "the critics' norms are not EnsembleLayerNorm"
     if sac.critic.norm_layers != sac.critic_target.norm_layers:
         return "the critic and its target differ in LayerNorm"
-    for name in ("q_optimizer", "pi_optimizer", "alpha_optimizer"):
-        opt = getattr(sac, name)
+    for name in ("q", "pi", "alpha"):
+        opt = getattr(optimizers, name)
         if opt is not None and not is_plain_adam(opt):
-            return f"{name} is not plain one-group Adam"
-    for opt, module in ((sac.q_optimizer, sac.critic), (sac.pi_optimizer, sac.actor)):
+            return f"the {name} optimiser is not plain one-group Adam"
+    for opt, module in ((optimizers.q, sac.critic), (optimizers.pi, sac.actor)):
         if [id(p) for p in opt.param_groups[0]["params"]] != [id(p) for p in module.parameters()]:
             return "an optimiser's parameters are not its network's, in order"
     return None

@@ -1,4 +1,4 @@
-"""Soft Actor-Critic on concat(s, c) (paper eqs. 6-8). With context_dim = 0 it is plain SAC.
+"""The networks of Soft Actor-Critic on concat(s, c) (paper eqs. 6-8); with context_dim = 0, plain SAC's.
 
 The twin critics are one ensemble evaluated with a single batched matrix product per layer; the
 actor's loss only accumulates gradients into the actor, so the critic weight-gradients it would
@@ -8,7 +8,6 @@ throw away are never computed.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 
 import torch
 from torch import Tensor, nn
@@ -16,19 +15,6 @@ from torch import Tensor, nn
 from lcsac.ops import kernels
 
 LOG_STD_MIN, LOG_STD_MAX = -5.0, 2.0
-
-
-@dataclass
-class Batch:
-    """A D_rl mini-batch as tensors; `context` and `next_context` are [B, 0] for plain SAC."""
-
-    context: Tensor
-    obs: Tensor
-    act: Tensor
-    rew: Tensor
-    next_context: Tensor
-    next_obs: Tensor
-    terminated: Tensor
 
 
 def mlp(sizes: list[int]) -> nn.Sequential:
@@ -147,13 +133,13 @@ class Actor(nn.Module):
         return torch.tanh(mean) * self.act_scale + self.act_bias
 
 
-class SAC(nn.Module):
-    """Actor, twin critics with Polyak-averaged targets, α fixed or tuned; `update` is one gradient step."""
-
-    STATS = ("loss_q", "loss_pi", "alpha", "q_mean", "entropy")  # what `update` returns, in order
+class SACNetworks(nn.Module):
+    """SAC's networks: the actor, twin critics with Polyak-averaged targets, and log α (fixed, or tuned towards
+    entropy −|A|). The losses that train them are `lcsac.algorithms.losses`; their optimisers belong to the
+    algorithm, which decides what else each loss trains (an encoder, for recurrent SAC)."""
 
     def __init__(self, obs_dim: int, act_dim: int, context_dim: int, act_low, act_high, *,
-                 hidden_sizes: list[int], lr: float, gamma: float, tau: float, alpha: float,
+                 hidden_sizes: list[int], gamma: float, tau: float, alpha: float,
                  autotune_alpha: bool, critic_layer_norm: bool | str = False) -> None:
         super().__init__()
         low = torch.as_tensor(act_low, dtype=torch.float32)
@@ -167,9 +153,6 @@ class SAC(nn.Module):
         self.log_alpha = nn.Parameter(torch.tensor(math.log(alpha) if alpha > 0 else -math.inf),
                                       requires_grad=autotune_alpha)
         self.target_entropy = -float(act_dim)
-        self.q_optimizer = kernels.adam(self.critic.parameters(), lr)
-        self.pi_optimizer = kernels.adam(self.actor.parameters(), lr)
-        self.alpha_optimizer = kernels.adam([self.log_alpha], lr) if autotune_alpha else None
 
     @property
     def alpha(self) -> Tensor:
@@ -179,48 +162,3 @@ class SAC(nn.Module):
     def soft_update(self) -> None:
         """Polyak averaging of the target critics: φ̄ ← τ φ + (1 − τ) φ̄ (one fused call for all tensors)."""
         kernels.lerp_(list(self.critic_target.parameters()), list(self.critic.parameters()), self.tau)
-
-    def td_target(self, rew: Tensor, next_obs: Tensor, next_context: Tensor, terminated: Tensor) -> Tensor:
-        """r + γ(1 − terminated)(min_i Q̄_i(s', a', c') − α log π(a'|s', c')), a' ~ π(·|s', c') (eq. 7).
-
-        Truncation is not termination: a time-limited step still bootstraps.
-        """
-        with torch.no_grad():
-            next_act, next_log_pi = self.actor.sample(next_obs, next_context)
-            next_q = self.critic_target(next_obs, next_context, next_act).min(dim=0).values
-            return rew + self.gamma * (1.0 - terminated) * (next_q - self.alpha * next_log_pi)
-
-    def critic_loss(self, obs: Tensor, context: Tensor, act: Tensor, rew: Tensor, next_obs: Tensor,
-                    next_context: Tensor, terminated: Tensor) -> Tensor:
-        """J_Q(φ1) + J_Q(φ2), each ½ E[(Q_φi(s, a, c) − Q̂)²] (eq. 6)."""
-        target = self.td_target(rew, next_obs, next_context, terminated)
-        q = self.critic(obs, context, act)
-        return 0.5 * ((q - target) ** 2).mean(dim=1).sum()
-
-    def update(self, b: Batch) -> dict[str, Tensor]:
-        """One SAC step on a D_rl batch. Stored contexts are inputs only: no gradient reaches them."""
-        context, next_context = b.context.detach(), b.next_context.detach()
-
-        # Soft policy evaluation (eqs. 6-7).
-        loss_q = self.critic_loss(b.obs, context, b.act, b.rew, b.next_obs, next_context, b.terminated)
-        self.q_optimizer.zero_grad(set_to_none=True)
-        loss_q.backward()
-        self.q_optimizer.step()
-
-        # Soft policy improvement (eq. 8): J_π = E[α log π(a|s, c) − min_i Q_φi(s, a, c)].
-        act, log_pi = self.actor.sample(b.obs, context)
-        q_pi = self.critic(b.obs, context, act).min(dim=0).values
-        loss_pi = (self.alpha * log_pi - q_pi).mean()
-        self.pi_optimizer.zero_grad(set_to_none=True)
-        loss_pi.backward(inputs=list(self.actor.parameters()))
-        self.pi_optimizer.step()
-
-        if self.alpha_optimizer is not None:
-            loss_alpha = -(self.log_alpha * (log_pi.detach() + self.target_entropy)).mean()
-            self.alpha_optimizer.zero_grad(set_to_none=True)
-            loss_alpha.backward()
-            self.alpha_optimizer.step()
-
-        self.soft_update()
-        return {"loss_q": loss_q.detach(), "loss_pi": loss_pi.detach(), "alpha": self.alpha,
-                "q_mean": q_pi.detach().mean(), "entropy": -log_pi.detach().mean()}

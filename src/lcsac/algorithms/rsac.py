@@ -3,10 +3,10 @@ ICML 2022, "Recurrent Model-Free RL Can Be a Strong Baseline for Many POMDPs").
 
 The actor and the critics each have their own encoder of the episode's history (the same
 Linear-LSTM-Linear `ContextEncoder` as LC-SAC's, over the transitions before t from a zero start step),
-and nothing trains the encoders but the SAC losses (eqs. 6-8): the critic loss the critics' encoder, the
-actor loss the actor's. The target critics include their encoders, Polyak-averaged like the rest.
-Training runs on segments of L consecutive steps (`ContextBuffer.segments`); every step of a segment is
-one SAC sample, the TD target computed along it, steps past the episode's end masked out.
+and nothing trains the encoders but SAC's losses (`losses`, eqs. 6-8): J_Q the critics' encoder, J_π the
+actor's. The target critics include their encoder, Polyak-averaged like the rest. Training runs on
+segments of L consecutive steps (`ContextBuffer.segments`); every step of a segment is one SAC sample,
+the TD target computed along it, steps past the episode's end masked out.
 
 The actor encoder's output is the context the agent acts with (and the one `probe_r2` reads).
 """
@@ -15,17 +15,21 @@ from __future__ import annotations
 
 import copy
 
+import gymnasium as gym
+import numpy as np
 import torch
 from torch import Tensor, nn
 
-from lcsac.ops import kernels
+from lcsac.algorithms import losses
+from lcsac.algorithms.base import Algorithm, register
+from lcsac.algorithms.losses import Batch, Optimizers
+from lcsac.algorithms.networks import SACNetworks
+from lcsac.config import Config
 from lcsac.context.encoder import ContextEncoder
-from lcsac.algorithms.networks import SAC
-
-
-def masked_mean(x: Tensor, mask: Tensor) -> Tensor:
-    """Mean of x over the entries where mask is 1 (padding contributes nothing)."""
-    return (x * mask).sum(-1) / mask.sum().clamp(min=1.0)
+from lcsac.context.history import ContextHistory
+from lcsac.context.probe import spread_stats
+from lcsac.ops.kernels import adam, lerp_
+from lcsac.replay_buffers import ContextBuffer, SegmentBatch
 
 
 def _flat(x: Tensor) -> Tensor:
@@ -33,116 +37,110 @@ def _flat(x: Tensor) -> Tensor:
     return x.flatten(0, 1)
 
 
-def _per_critic(c: Tensor) -> Tensor:
-    """Critic contexts [n, B, L, d] as the twin critic takes them: [B·L, d] when shared, else [n, B·L, d]."""
-    c = c.flatten(1, 2)
-    return c[0] if len(c) == 1 else c
+def segment_contexts(encoder: ContextEncoder, seq: Tensor, position: Tensor) -> Tensor:
+    """c_{t0} … c_{t0+L} of each segment, [B, L+1, d]: the encoder's outputs at `position`."""
+    mu = encoder(seq)[0].mu
+    return mu.gather(1, position[..., None].expand(-1, -1, mu.shape[-1]))
 
 
-class RecurrentSAC:
-    """The encoders of recurrent SAC around an existing `SAC` (whose actor and critics take concat(s, c)).
+class EncoderContexts:
+    """`losses.Contexts` of one batch of segments: the actor's from its encoder (with gradient), the
+    critics' from theirs (with gradient in J_Q), the targets' from the target encoder."""
 
-    `encoders` is the one module a checkpoint needs besides the SAC's: actor, critic(s), target critic(s).
-    The SAC's two optimisers are rebuilt to step each encoder with the networks whose loss trains it.
-    """
+    def __init__(self, algo: RecurrentSAC, seg: SegmentBatch) -> None:
+        self.algo, self.seg = algo, seg
+        self.c_pi = segment_contexts(algo.encoders["actor"], seg.seq, seg.position)  # [B, L+1, d]
 
-    def __init__(self, sac: SAC, transition_dim: int, context_dim: int, hidden: int, squash: bool,
-                 separate_critics: bool, lr: float) -> None:
-        self.sac = sac
+    def _critic(self, which: str) -> Tensor:
+        return segment_contexts(self.algo.encoders[which], self.seg.seq, self.seg.position)
+
+    def actor(self) -> tuple[Tensor, Tensor]:
+        return _flat(self.c_pi[:, :-1]), _flat(self.c_pi[:, 1:])
+
+    def critic(self) -> Tensor:
+        return _flat(self._critic("critic")[:, :-1])
+
+    def critic_detached(self) -> Tensor:
+        with torch.no_grad():
+            return self.critic()
+
+    def target_next(self) -> Tensor:
+        with torch.no_grad():
+            return _flat(self._critic("critic_target")[:, 1:])
+
+    def soft_update(self) -> None:
+        with torch.no_grad():
+            lerp_(list(self.algo.encoders["critic_target"].parameters()),
+                  list(self.algo.encoders["critic"].parameters()), self.algo.nets.tau)
+
+
+@register
+class RecurrentSAC(Algorithm):
+    """SAC with encoders of the episode trained end to end by SAC's losses; D_c only (no D_rl)."""
+
+    name = "rsac"
+    context_squash = "none"  # as Ni et al. feed the LSTM's output on (its tanh head died on cheetah-vel)
+
+    def __init__(self, config: Config, observation_space: gym.spaces.Box, action_space: gym.spaces.Box) -> None:
+        super().__init__(config, observation_space, action_space)
+        cfg = config
+        self.nets = SACNetworks(self.obs_dim, self.act_dim, cfg.context_dim, action_space.low, action_space.high,
+                                hidden_sizes=cfg.hidden_sizes, gamma=cfg.gamma, tau=cfg.tau, alpha=cfg.alpha,
+                                autotune_alpha=cfg.autotune_alpha, critic_layer_norm=cfg.critic_norm).to(self.device)
+        self.actor = self.nets.actor
 
         def encoder() -> ContextEncoder:
-            return ContextEncoder(transition_dim, context_dim, hidden, squash=squash)
+            return ContextEncoder(self.obs_dim + self.act_dim + 1, cfg.context_dim, cfg.encoder_hidden,
+                                  squash=cfg.squash == "tanh")
 
-        critics = nn.ModuleList(encoder() for _ in range(2 if separate_critics else 1))
-        self.encoders = nn.ModuleDict({"actor": encoder(), "critic": critics,
-                                       "critic_target": copy.deepcopy(critics).requires_grad_(False)})
-        sac.q_optimizer = kernels.adam([*sac.critic.parameters(), *critics.parameters()], lr)
-        self.actor_parameters = [*sac.actor.parameters(), *self.encoders["actor"].parameters()]
-        sac.pi_optimizer = kernels.adam(self.actor_parameters, lr)
+        critic = encoder()
+        self.encoders = nn.ModuleDict({"actor": encoder(), "critic": critic,
+                                       "critic_target": copy.deepcopy(critic).requires_grad_(False)}).to(self.device)
+        self.actor_parameters = [*self.nets.actor.parameters(), *self.encoders["actor"].parameters()]
+        self.optimizers = Optimizers(adam([*self.nets.critic.parameters(), *critic.parameters()], cfg.lr),
+                                     adam(self.actor_parameters, cfg.lr),
+                                     adam([self.nets.log_alpha], cfg.lr) if cfg.autotune_alpha else None)
+        self.context_buffer = ContextBuffer(cfg.buffer_size, self.obs_dim, self.act_dim)
+
+    def new_history(self, training: bool) -> ContextHistory:
+        return ContextHistory(self.encoders["actor"], self.config.window, "episode", False, self.device)
+
+    def store(self, obs, act, rew: float, next_obs, terminated: bool, truncated: bool,
+              context: np.ndarray, next_context: np.ndarray) -> None:
+        self.context_buffer.add(obs, act, rew, next_obs, terminated, truncated)
+
+    def update(self, step: int) -> list[list[dict[str, Tensor]]]:
+        if step % self.config.rl_update_every:
+            return []
+        burst = [self.update_segments(self.sample_segments()) for _ in range(self.config.rl_update_every)]
+        self.followers.changed()  # the actor's encoder has changed: act with its context as it now is
+        return [burst]
+
+    def sample_segments(self) -> SegmentBatch:
+        cfg = self.config
+        seg = self.context_buffer.sample_segments(cfg.segment_batch_size, self.rng, cfg.segment_length, cfg.burn_in)
+        return SegmentBatch(**{k: self.tensor(v) for k, v in vars(seg).items()})
+
+    def update_segments(self, seg: SegmentBatch) -> dict[str, Tensor]:
+        """One SAC step (`losses.update`) on a batch of segments, with the contexts of the encoders."""
+        mask = _flat(seg.valid).float()
+        b = Batch(None, _flat(seg.obs), _flat(seg.act), _flat(seg.rew), None, _flat(seg.next_obs),
+                  _flat(seg.terminated), mask)
+        contexts = EncoderContexts(self, seg)
+        stats = losses.update(self.nets, self.optimizers, b, contexts, self.actor_parameters)
+        stats.update(spread_stats(contexts.actor()[0][mask.bool()], self.encoders["actor"].squash))
+        return stats
 
     @property
-    def actor_encoder(self) -> ContextEncoder:
-        return self.encoders["actor"]
+    def stat_columns(self) -> list[str]:
+        return [*losses.STATS, *(["context_std", "saturated"] if self.encoders["actor"].squash else ["context_std"])]
 
-    def to(self, device: torch.device) -> RecurrentSAC:
-        self.encoders.to(device)
-        return self
+    def modules(self) -> dict[str, nn.Module | object]:
+        parts: dict = {"sac": self.nets, "q_optimizer": self.optimizers.q, "pi_optimizer": self.optimizers.pi,
+                       "rsac_encoders": self.encoders}
+        if self.optimizers.alpha is not None:
+            parts["alpha_optimizer"] = self.optimizers.alpha
+        return parts
 
-    @staticmethod
-    def contexts(encoder: ContextEncoder, seq: Tensor, position: Tensor) -> Tensor:
-        """c_{t0} … c_{t0+L} of each segment, [B, L+1, d]: the encoder's outputs at `position`."""
-        mu = encoder(seq)[0].mu
-        return mu.gather(1, position[..., None].expand(-1, -1, mu.shape[-1]))
-
-    def critic_contexts(self, seq: Tensor, position: Tensor, target: bool = False) -> Tensor:
-        """The critics' contexts, [n, B, L+1, d] with n = 1 (shared) or 2 (one per critic)."""
-        encoders = self.encoders["critic_target" if target else "critic"]
-        return torch.stack([self.contexts(e, seq, position) for e in encoders])
-
-    def td_target(self, seg, c_pi: Tensor) -> Tensor:
-        """Q̂ at every step of the segments, [B·L] (eq. 7): r + γ(1 − d)(min_i Q̄_i(s', a', c̄'_i) − α log π(a'|s', c')).
-
-        c' of step t is c_{t+1}, the encoders' output one position later (after consuming e_t); the target
-        critics use their target encoders, a' ~ π(·|s', c') the actor's contexts `c_pi` [B, L+1, d].
-        """
-        sac, flat = self.sac, _flat
-        with torch.no_grad():
-            c_q_next = _per_critic(self.critic_contexts(seg.seq, seg.position, target=True)[:, :, 1:])
-            next_obs = flat(seg.next_obs)
-            next_act, next_log_pi = sac.actor.sample(next_obs, flat(c_pi[:, 1:].detach()))
-            next_q = sac.critic_target(next_obs, c_q_next, next_act).min(dim=0).values
-            return flat(seg.rew) + sac.gamma * (1.0 - flat(seg.terminated)) * (next_q - sac.alpha * next_log_pi)
-
-    def critic_loss(self, seg, c_pi: Tensor) -> tuple[Tensor, Tensor]:
-        """J_Q(φ1) + J_Q(φ2) over the segments' valid steps (eq. 6), and the critics' Q [2, B·L]; its
-        gradient reaches the critics and their encoder(s) only."""
-        target = self.td_target(seg, c_pi)
-        c_q = _per_critic(self.critic_contexts(seg.seq, seg.position)[:, :, :-1])
-        q = self.sac.critic(_flat(seg.obs), c_q, _flat(seg.act))
-        return 0.5 * masked_mean((q - target) ** 2, _flat(seg.valid).float()).sum(), q
-
-    def actor_loss(self, seg, c_pi: Tensor) -> tuple[Tensor, Tensor, Tensor]:
-        """J_π = E[α log π(a|s, c) − min_i Q_φi(s, a, c_i)] over the valid steps (eq. 8), with log π and
-        min Q [B·L]; the critics' contexts are inputs only, so its gradient reaches the actor's side only."""
-        sac = self.sac
-        with torch.no_grad():
-            c_q = _per_critic(self.critic_contexts(seg.seq, seg.position)[:, :, :-1])
-        obs = _flat(seg.obs)
-        act, log_pi = sac.actor.sample(obs, _flat(c_pi[:, :-1]))
-        q_pi = sac.critic(obs, c_q, act).min(dim=0).values
-        return masked_mean(sac.alpha * log_pi - q_pi, _flat(seg.valid).float()), log_pi, q_pi
-
-    def update(self, seg, spread=None) -> dict[str, Tensor]:
-        """One SAC step on a batch of segments (tensors shaped as `buffers.SegmentBatch`); `spread(contexts)`
-        (optional) adds statistics of the actor encoder's contexts on the valid steps."""
-        sac, mask = self.sac, _flat(seg.valid).float()
-        c_pi = self.contexts(self.actor_encoder, seg.seq, seg.position)  # c_{t0} … c_{t0+L}, with gradient
-
-        # Soft policy evaluation (eqs. 6-7).
-        loss_q, _ = self.critic_loss(seg, c_pi)
-        sac.q_optimizer.zero_grad(set_to_none=True)
-        loss_q.backward()
-        sac.q_optimizer.step()
-
-        # Soft policy improvement (eq. 8), with the critics as they now are; the actor's encoder has not
-        # changed, so its contexts are reused.
-        loss_pi, log_pi, q_pi = self.actor_loss(seg, c_pi)
-        sac.pi_optimizer.zero_grad(set_to_none=True)
-        loss_pi.backward(inputs=self.actor_parameters)
-        sac.pi_optimizer.step()
-
-        if sac.alpha_optimizer is not None:
-            loss_alpha = -masked_mean(sac.log_alpha * (log_pi.detach() + sac.target_entropy), mask)
-            sac.alpha_optimizer.zero_grad(set_to_none=True)
-            loss_alpha.backward()
-            sac.alpha_optimizer.step()
-
-        sac.soft_update()
-        with torch.no_grad():
-            kernels.lerp_(list(self.encoders["critic_target"].parameters()),
-                          list(self.encoders["critic"].parameters()), sac.tau)
-        stats = {"loss_q": loss_q.detach(), "loss_pi": loss_pi.detach(), "alpha": sac.alpha,
-                 "q_mean": masked_mean(q_pi.detach(), mask), "entropy": -masked_mean(log_pi.detach(), mask)}
-        if spread is not None:
-            stats.update(spread(_flat(c_pi[:, :-1])[mask.bool()]))
-        return stats
+    def replay_buffers(self) -> dict[str, object]:
+        return {"dc": self.context_buffer}

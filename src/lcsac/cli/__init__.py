@@ -243,7 +243,7 @@ def _probe(args: argparse.Namespace) -> int:
     contexts, tasks, _ = samples.arrays()
     out = args.out or args.run_dir / "contexts.png"
     title = f"{env_id}, {args.run_dir.name}, step {model.step}: probe_r2 = {result['probe_r2']}"
-    from lcsac.experiments import figures
+    from lcsac import figures
 
     figures.save(plot_contexts(contexts, tasks, title), out)
     spread = context_spread(contexts, squashed=agent.acting_encoder.squash)
@@ -336,7 +336,7 @@ def _figure(args: argparse.Namespace):
 
 
 def _plot(args: argparse.Namespace) -> int:
-    from lcsac.experiments import figures
+    from lcsac import figures
 
     fig, _, table = _figure(args)
     out = args.out or args.results / f"{args.metric}.png"
@@ -349,7 +349,7 @@ def _plot(args: argparse.Namespace) -> int:
 def _summarize(args: argparse.Namespace) -> int:
     import csv
 
-    from lcsac.experiments import figures
+    from lcsac import figures
 
     fig, rows, table = _figure(args)
     figures.save(fig, args.results / "summary.png")

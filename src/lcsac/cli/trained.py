@@ -53,7 +53,7 @@ def eval_command(args: argparse.Namespace) -> int:
 
 
 def rollout_command(args: argparse.Namespace) -> int:
-    from lcsac.experiments import figures
+    from lcsac import figures
     from lcsac.evaluation import rollout
 
     if args.episodes < 1:

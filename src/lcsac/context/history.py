@@ -1,4 +1,9 @@
-"""The context the agent acts with: one protocol shared with training (SPEC §1, "When a context exists").
+"""The context the agent acts with, step by step: one protocol shared with training.
+
+Every algorithm acts through a `History`: `reset()` at an episode start returns c_0, `push(s, a, r)` after
+each step returns the next context, `context` is the one in hand. Three kinds: `ContextHistory` (an
+encoder's context), `RawHistory` (the last K transitions themselves) and `NoContext` (plain SAC). Each also
+gives its step as a torch module (`torch_step`), for `lcsac export`.
 
 `ContextHistory` follows the current episode and returns c_t, which summarises only the transitions
 before step t. In `window` mode it is q(e_{t-l}, …, e_{t-1}) from a zero LSTM state, zero-padded before
@@ -12,13 +17,17 @@ transitions is the window q(e_{t-l+1}, …, e_t), computed from a zero state exa
 
 A step runs in NumPy on the encoder's weights as `refresh` last copied them (`StepWeights`): about twenty
 operations on a few hundred numbers, where PyTorch's per-operation dispatch was most of the cost. Whatever
-changes the encoder's weights must be followed by `refresh` (training does so after every burst).
+changes the encoder's weights must be followed by `refresh`: an algorithm keeps the histories it acts with
+in a `Followers` and calls its `changed()` after every burst of updates to that encoder.
 """
 
 from __future__ import annotations
 
+import weakref
+
 import numpy as np
 import torch
+from torch import Tensor, nn
 
 from lcsac.context.encoder import LOG_STD_MAX, LOG_STD_MIN, ContextDistribution, ContextEncoder
 
@@ -90,6 +99,8 @@ class ContextHistory:
     """Context of the episode in progress; `reset` at each episode start, `push` after each step, `refresh`
     after any change of the encoder's weights (it acts on the copy the last `refresh` took)."""
 
+    probed = True  # its contexts are what `probe_r2` reads
+
     def __init__(self, encoder: ContextEncoder, window: int, mode: str = "window",
                  sample: bool = False, device: torch.device | str = "cpu") -> None:
         self.encoder, self.window, self.mode, self.sample = encoder, window, mode, sample
@@ -102,6 +113,13 @@ class ContextHistory:
         self._padded: tuple[np.ndarray, np.ndarray] | None = None
         self._padded_context: tuple[np.ndarray, np.ndarray | None] | None = None
         self.context = np.zeros(encoder.context_dim, dtype=np.float32)
+
+    def like(self, encoder: ContextEncoder) -> ContextHistory:
+        """The same protocol on another encoder (the probe's frozen random floor)."""
+        return ContextHistory(encoder, self.window, self.mode, False, self.device)
+
+    def torch_step(self) -> nn.Module:
+        return EncoderStep(self)
 
     @property
     def state(self) -> tuple[torch.Tensor, torch.Tensor] | None:
@@ -183,3 +201,141 @@ class ContextHistory:
         dist, (h, c) = self.encoder(torch.from_numpy(seq).to(self.device)[None])
         self._state = (_numpy(h[0]), _numpy(c[0]))
         return self._emit(*_first_row(dist[:, -1]))
+
+
+class EncoderStep(nn.Module):
+    """One `ContextHistory` step in torch, for export: (prev, h, c, first) -> (context, h, c). `h`, `c`
+    [B, S, H] are the l window slots (S = l) or the carried LSTM state (S = 1); where `first`, the state and
+    context of an episode start are put in place instead of consuming `prev`."""
+
+    def __init__(self, history: ContextHistory) -> None:
+        super().__init__()
+        self.encoder, self.window = history.encoder, history.mode == "window"
+        fresh = history.like(history.encoder)
+        with torch.no_grad():
+            start_context = torch.as_tensor(fresh.reset())
+            h, c = fresh.state  # the l window slots [l, H], or [1, H] after the zero start step
+        self.register_buffer("start_h", h.detach().clone().cpu())
+        self.register_buffer("start_c", c.detach().clone().cpu())
+        self.register_buffer("start_context", start_context.cpu())
+
+    def forward(self, prev: Tensor, h: Tensor, c: Tensor, first: Tensor) -> tuple[Tensor, Tensor, Tensor]:
+        batch, slots = prev.shape[0], h.shape[1]
+        lstm = self.encoder.lstm
+        x = self.encoder.embed(prev)[:, None].expand(-1, slots, -1).reshape(batch * slots, -1)
+        h_new, c_new = torch.lstm_cell(x, (h.reshape(batch * slots, -1), c.reshape(batch * slots, -1)),
+                                       lstm.weight_ih_l0, lstm.weight_hh_l0, lstm.bias_ih_l0, lstm.bias_hh_l0)
+        h_new, c_new = h_new.reshape(batch, slots, -1), c_new.reshape(batch, slots, -1)
+        context = self.encoder.heads(h_new[:, -1]).mu  # window: the slot that has now seen l transitions
+        if self.window:  # every slot moves one place on; a fresh (zero) slot starts
+            zero = torch.zeros_like(h_new[:, :1])
+            h_new, c_new = torch.cat([zero, h_new[:, :-1]], 1), torch.cat([zero, c_new[:, :-1]], 1)
+        is_first = first.reshape(batch, 1, 1)
+        start_h, start_c = self.start_h.expand(batch, -1, -1), self.start_c.expand(batch, -1, -1)
+        h_out, c_out = torch.where(is_first, start_h, h_new), torch.where(is_first, start_c, c_new)
+        context = torch.where(first.reshape(batch, 1), self.start_context.expand(batch, -1), context)
+        return context, h_out, c_out
+
+
+class RawHistory:
+    """The context of raw-history SAC: concat(e_{t-K}, …, e_{t-1}) with e = (s, a, r), oldest first, zeros
+    before the episode start (the simplest baseline that could carry a hidden task)."""
+
+    probed = False
+
+    def __init__(self, obs_dim: int, act_dim: int, length: int) -> None:
+        self.length, self.transition_dim = length, obs_dim + act_dim + 1
+        self._history = np.zeros((length, self.transition_dim), dtype=np.float32)
+        self.context = self._history.ravel().copy()
+
+    @property
+    def state(self) -> tuple[torch.Tensor, torch.Tensor]:
+        return torch.from_numpy(self._history.copy()), torch.zeros(1, 1)
+
+    def like(self, encoder: ContextEncoder) -> ContextHistory:
+        return ContextHistory(encoder, self.length, "episode")
+
+    def reset(self) -> np.ndarray:
+        self._history[:] = 0.0
+        self.context = self._history.ravel().copy()
+        return self.context
+
+    def push(self, obs: np.ndarray, act: np.ndarray, rew: float) -> np.ndarray:
+        e = np.concatenate([np.asarray(obs, np.float32).ravel(), np.asarray(act, np.float32).ravel(),
+                            [np.float32(rew)]])
+        self._history = np.concatenate([self._history[1:], e[None]])
+        self.context = self._history.ravel().copy()
+        return self.context
+
+    def refresh(self) -> np.ndarray:
+        return self.context
+
+    def torch_step(self) -> nn.Module:
+        return RawHistoryStep(self.length, self.transition_dim)
+
+
+class RawHistoryStep(nn.Module):
+    """`RawHistory` in torch: h [B, K, |e|] holds the last K transitions; c is unused ([B, 1, 1])."""
+
+    def __init__(self, length: int, transition_dim: int) -> None:
+        super().__init__()
+        self.register_buffer("start_h", torch.zeros(length, transition_dim))
+        self.register_buffer("start_c", torch.zeros(1, 1))
+
+    def forward(self, prev: Tensor, h: Tensor, c: Tensor, first: Tensor) -> tuple[Tensor, Tensor, Tensor]:
+        h = torch.cat([h[:, 1:], prev[:, None]], 1)
+        h = torch.where(first.reshape(-1, 1, 1), self.start_h.expand_as(h), h)
+        return h.flatten(1), h, c
+
+
+class NoContext:
+    """Plain SAC's history: the empty context at every step."""
+
+    probed = False
+    context = np.zeros(0, np.float32)
+    state = None
+
+    def like(self, encoder: ContextEncoder) -> ContextHistory:
+        return ContextHistory(encoder, 1, "episode")
+
+    def reset(self) -> np.ndarray:
+        return self.context
+
+    def push(self, obs: np.ndarray, act: np.ndarray, rew: float) -> np.ndarray:
+        return self.context
+
+    def refresh(self) -> np.ndarray:
+        return self.context
+
+    def torch_step(self) -> nn.Module:
+        return NoContextStep()
+
+
+class NoContextStep(nn.Module):
+    def __init__(self) -> None:
+        super().__init__()
+        self.register_buffer("start_h", torch.zeros(1, 1))
+        self.register_buffer("start_c", torch.zeros(1, 1))
+
+    def forward(self, prev: Tensor, h: Tensor, c: Tensor, first: Tensor) -> tuple[Tensor, Tensor, Tensor]:
+        return prev[:, :0], h, c
+
+
+History = ContextHistory | RawHistory | NoContext
+
+
+class Followers:
+    """The histories that act on an encoder's weights during training: after every change of those weights,
+    `changed()` refreshes each (they step on a copy of the weights, `StepWeights`)."""
+
+    def __init__(self) -> None:
+        self._refs: list[weakref.ref] = []
+
+    def add(self, history: History) -> History:
+        self._refs.append(weakref.ref(history))
+        return history
+
+    def changed(self) -> None:
+        self._refs = [r for r in self._refs if r() is not None]
+        for ref in self._refs:
+            ref().refresh()

@@ -16,6 +16,7 @@ The optional critic and KL terms of eq. 5 are added by the agent, whatever the o
 
 Adding one: a class with the four members above, an entry in `OBJECTIVES`, the same name among the
 choices of `Config.encoder_objective`, and its test (`tests/test_objectives.py` checks the two lists).
+LC-SAC anchors every window at its last step: `context` is [N, 1, d] and `position` each window's last index.
 """
 
 from __future__ import annotations
@@ -40,14 +41,12 @@ class EncoderObjective(Protocol):
 
 
 def _infonce(cfg: Config, obs_dim: int, act_dim: int) -> nn.Module:
-    positive_dim = obs_dim + act_dim + 1 if cfg.positive == "sar" else obs_dim
-    return InfoNCE(positive_dim, cfg.context_dim, cfg.horizon)
+    """The paper's: the last step of each window predicts the next (s, a, r)."""
+    return InfoNCE(obs_dim + act_dim + 1, cfg.context_dim)
 
 
 def _reward(cfg: Config, obs_dim: int, act_dim: int) -> nn.Module:
-    return RewardDecoder(cfg.context_dim, obs_dim, act_dim, decode_horizon=cfg.decode_horizon,
-                         beta_state=cfg.beta_state, state_var_floor=cfg.state_var_floor,
-                         standardize_states=cfg.state_targets == "standardized")
+    return RewardDecoder(cfg.context_dim, obs_dim, act_dim)
 
 
 OBJECTIVES: dict[str, Callable[[Config, int, int], nn.Module]] = {"infonce": _infonce, "reward": _reward}

@@ -13,8 +13,9 @@ mean over the task's dimensions (each floored at -1): about 1 when the context d
 from __future__ import annotations
 
 import numpy as np
+import torch
 
-from lcsac.experiments.figures import pyplot
+from lcsac.figures import pyplot
 
 RIDGE = 1e-2  # on standardised features, relative to the number of samples
 # Each dimension's R² is floored here: with few episodes a probe that extrapolates to a task the fitting half
@@ -119,3 +120,12 @@ def plot_contexts(contexts: np.ndarray, tasks: np.ndarray, title: str = ""):
     ax.set_title(title, fontsize=9)
     fig.tight_layout()
     return fig
+
+
+def spread_stats(contexts: torch.Tensor, squashed: bool) -> dict[str, torch.Tensor]:
+    """`context_spread` of an update's contexts, in torch (no host sync inside an update)."""
+    c = contexts.detach().reshape(-1, contexts.shape[-1])
+    stats = {"context_std": c.std(0).mean()}
+    if squashed:
+        stats["saturated"] = (c.abs() > SATURATION).float().mean()
+    return stats

@@ -10,9 +10,8 @@ import gymnasium as gym
 import numpy as np
 
 from lcsac import envs
-from lcsac.algorithms.agent_old import Agent
+from lcsac.algorithms.base import Algorithm
 from lcsac.config import Config, ConfigError
-from lcsac.context.history import ContextHistory
 from lcsac.context.encoder import ContextEncoder
 from lcsac.context.probe import probe_r2
 
@@ -27,7 +26,7 @@ def make_eval_env(config: Config, env_id: str | None = None) -> gym.Env:
     """A run's evaluation environment: an object of its own on its own seeded streams (reset seed
     `seed + 1_000_003`, action space `seed + 1`), independent of training; on `env_id` where given
     (another id with the same spaces), else on the run's env."""
-    env = envs.make_for_run(env_id or config.env, config.max_episode_steps, config.history_length)
+    env = envs.make(env_id or config.env, config.max_episode_steps)
     env.action_space.seed(config.seed + 1)
     env.reset(seed=eval_reset_seed(config))
     return env
@@ -64,7 +63,7 @@ class EpisodeRecord:
     returns: list[float] = field(default_factory=list)
 
 
-def evaluate(agent: Agent, env: gym.Env, episodes: int, samples: ContextSamples | None = None,
+def evaluate(agent: Algorithm, env: gym.Env, episodes: int, samples: ContextSamples | None = None,
              record: EpisodeRecord | None = None, act_with: list[list[np.ndarray]] | None = None
              ) -> dict[str, float | None]:
     """Mean and std of the episode return over `episodes`; `success_mean` is None if the env has none,
@@ -74,23 +73,23 @@ def evaluate(agent: Agent, env: gym.Env, episodes: int, samples: ContextSamples 
 
     `agent` needs only `history(training)` and `act(obs, context, deterministic)` (the SB3 baselines
     pass an adapter with no context)."""
+    probed = False
     returns, successes = [], []
     samples = samples if samples is not None else ContextSamples()
     for episode in range(episodes):
         obs, info = env.reset()
         history = agent.history(training=False)
-        context = history.reset() if history is not None else np.zeros(0, np.float32)
+        context, probed = history.reset(), history.probed
         own = []
         floor = None
         if samples.floor is not None:  # the same protocol as the agent's own context (or episode mode)
-            mode = agent.config.context_mode if agent.config.uses_context else "episode"
-            floor = ContextHistory(samples.floor, agent.config.window, mode)
+            floor = history.like(samples.floor)
             floor_context = floor.reset()
         total, success, done, t = 0.0, None, False, 0
         while not done:
             if t >= 1 and floor is not None and "hidden_task" in info:
                 samples.floor_contexts.append(floor_context)
-            if t >= 1 and (context.size or floor is not None) and "hidden_task" in info:
+            if t >= 1 and (probed or floor is not None) and "hidden_task" in info:
                 samples.contexts.append(context)
                 samples.tasks.append(np.ravel(info["hidden_task"]).astype(np.float32))
                 samples.episodes.append(episode)
@@ -101,8 +100,7 @@ def evaluate(agent: Agent, env: gym.Env, episodes: int, samples: ContextSamples 
             total += float(rew)
             if "success" in info:
                 success = max(success or 0.0, float(info["success"]))
-            if history is not None:
-                context = history.push(obs, act, float(rew))
+            context = history.push(obs, act, float(rew))
             if floor is not None:
                 floor_context = floor.push(obs, act, float(rew))
             obs, done, t = next_obs, terminated or truncated, t + 1
@@ -112,13 +110,13 @@ def evaluate(agent: Agent, env: gym.Env, episodes: int, samples: ContextSamples 
             record.returns.append(total)
         if success is not None:
             successes.append(success)
-    r2 = probe_r2(*samples.arrays()) if samples.contexts and context.size else None
+    r2 = probe_r2(*samples.arrays()) if samples.contexts and probed else None
     return {"return_mean": float(np.mean(returns)), "return_std": float(np.std(returns)),
             "success_mean": float(np.mean(successes)) if successes else None,
             "probe_r2": None if r2 is None else round(r2, 4)}
 
 
-def context_use(agent: Agent, env: gym.Env, episodes: int, reset_seed: int) -> dict:
+def context_use(agent: Algorithm, env: gym.Env, episodes: int, reset_seed: int) -> dict:
     """Whether the policy acts on its context (`lcsac eval --swap-contexts`): `episodes` evaluated as
     usual, then the same episodes again (the env reset with `reset_seed` before each pass, so the same
     tasks in the same order) with each acting, step by step, on the contexts that the next episode of the
@@ -126,7 +124,7 @@ def context_use(agent: Agent, env: gym.Env, episodes: int, reset_seed: int) -> d
     by episode: a policy that ignores its context, or whose context is dead, loses exactly nothing; one that
     acts on a context carrying the task loses what acting on the wrong task costs. The probe says whether
     the context carries the task; this, whether the policy uses it."""
-    if agent.history(training=False) is None:
+    if agent.history(training=False).reset().size == 0:
         raise ConfigError("--swap-contexts: this run acts without a context (SAC): there is nothing to swap")
     if episodes < 2:
         raise ConfigError(f"--episodes={episodes}: swapping contexts between episodes needs at least 2")

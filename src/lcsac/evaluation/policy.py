@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from lcsac.algorithms.agent_old import Agent
+from lcsac.algorithms.base import Algorithm
 
 
 class PolicyUsageError(RuntimeError):
@@ -30,7 +30,7 @@ class PolicyUsageError(RuntimeError):
 class Policy:
     """Acts like `evaluate` does: the deterministic action on the current observation and context."""
 
-    def __init__(self, agent: Agent, deterministic: bool = True) -> None:
+    def __init__(self, agent: Algorithm, deterministic: bool = True) -> None:
         self.agent, self.deterministic = agent, deterministic
         self.obs_shape = (agent.obs_dim,)
         self._history = None
@@ -48,7 +48,7 @@ class Policy:
         """Start an episode at observation `obs` (a fresh context: nothing seen yet)."""
         self._obs = self._check_obs(obs, "reset")
         self._history = self.agent.history(training=False)
-        self._context = self._history.reset() if self._history is not None else np.zeros(0, np.float32)
+        self._context = self._history.reset()
         self._action, self._started = None, True
 
     def act(self, obs=None) -> np.ndarray:
@@ -73,8 +73,7 @@ class Policy:
         if not np.isfinite(reward):
             raise PolicyUsageError(f"observe(reward={reward}): the reward must be finite")
         next_obs = self._check_obs(next_obs, "observe")
-        if self._history is not None:
-            self._context = self._history.push(self._obs, self._action, reward)
+        self._context = self._history.push(self._obs, self._action, reward)
         self._obs, self._action = next_obs, None
 
     def _check_obs(self, obs, where: str) -> np.ndarray:

@@ -18,7 +18,7 @@ import numpy as np
 
 from lcsac.envs.point_dynamics import PointDynamicsEnv
 from lcsac.envs.point_goal import PointGoalEnv
-from lcsac.experiments.figures import pyplot
+from lcsac.figures import pyplot
 from lcsac.evaluation.policy import Policy
 
 

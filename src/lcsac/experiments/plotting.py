@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from lcsac.training import run_dir as run_files
-from lcsac.experiments.figures import pyplot
+from lcsac.figures import pyplot
 
 METRICS = {"return": "return_mean", "success": "success_mean"}
 

@@ -22,7 +22,7 @@ from pathlib import Path
 import numpy as np
 
 from lcsac.training import run_dir as run_files
-from lcsac.experiments.figures import pyplot, save
+from lcsac.figures import pyplot, save
 from lcsac.experiments.plotting import METRICS, read_eval, run_dirs
 
 SAC, ORACLE, RSAC = "SAC", "oracle", "rsac"

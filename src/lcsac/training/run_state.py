@@ -17,11 +17,10 @@ import torch
 from torch import Tensor
 
 from lcsac.training import checkpoint
-from lcsac.algorithms.agent_old import Agent
+from lcsac.algorithms.base import Algorithm
 from lcsac.config import Config
 
 _TRANSIENT = {"saved": False}  # rebuilt on resume: a resumed run starts a new episode
-FORMAT_2 = ("step", "seeded", "next_checkpoint", "episode_returns", "eval_history", "log_rows", "wall_s")
 
 
 @dataclass
@@ -35,8 +34,6 @@ class RunState:
     eval_history: list[dict] = field(default_factory=list)  # every evaluation row so far
     log_rows: list[int] | None = None  # data rows of eval.csv and train.csv the checkpoint knows about
     wall_s: float = 0.0  # wall-clock seconds of training before the current session
-    refreshed: int = 0  # stored steps whose contexts were refreshed, over the run (refresh_budget)
-    skipped_bursts: int = 0  # encoder bursts skipped because their refresh was over refresh_budget
     stats: dict[str, list[Tensor]] = field(default_factory=dict)  # update statistics since the last row
     needs_reset: bool = field(default=True, metadata=_TRANSIENT)  # the episode has ended
     episode_return: float = field(default=0.0, metadata=_TRANSIENT)  # of the episode under way
@@ -51,44 +48,40 @@ class RunState:
         return {name: getattr(self, name) for name in self.json_fields()}
 
 
-def save_run(directory: Path, run: RunState, agent: Agent, config: Config,
+def save_run(directory: Path, run: RunState, algorithm: Algorithm, config: Config,
              generators: dict[str, np.random.Generator]) -> None:
-    """A full checkpoint: agent (networks, optimisers), the run state, every RNG state and both buffers."""
+    """A full checkpoint: the algorithm (networks, optimisers, its counters, its replay buffers), the run
+    state and every RNG state."""
     from lcsac import __version__
 
-    state = {"agent": agent.state_dict(), "torch_rng": torch.get_rng_state(),
+    state = {"agent": algorithm.state_dict(), "torch_rng": torch.get_rng_state(),
              "stats": {key: torch.cat(values) for key, values in run.stats.items()}}
-    rng = {"global": checkpoint.global_rng_state(), "agent": checkpoint.generator_state(agent.rng),
+    rng = {"global": checkpoint.global_rng_state(), "agent": checkpoint.generator_state(algorithm.rng),
            **{name: checkpoint.generator_state(gen) for name, gen in generators.items()}}
     meta = {"lcsac_version": __version__, "config": config.saved_dict(), "complete": run.step >= config.steps,
-            "mid_episode": not run.needs_reset, **run.saved_fields(), "rng": rng}
-    arrays = None
-    if config.save_buffers:
-        arrays = {}
-        if agent.rl_buffer is not None:
-            arrays.update({f"rl/{k}": v for k, v in agent.rl_buffer.state_dict().items()})
-        if agent.context_buffer is not None:
-            arrays.update({f"dc/{k}": v for k, v in agent.context_buffer.state_dict().items()})
+            "mid_episode": not run.needs_reset, **run.saved_fields(), "algorithm": algorithm.extra_state(),
+            "rng": rng}
+    arrays = {f"{name}/{k}": v for name, buffer in algorithm.replay_buffers().items()
+              for k, v in buffer.state_dict().items()}
     checkpoint.save(directory, state, meta, arrays)
 
 
-def restore_run(state: dict, meta: dict, arrays: dict[str, np.ndarray] | None, agent: Agent,
+def restore_run(state: dict, meta: dict, arrays: dict[str, np.ndarray] | None, algorithm: Algorithm,
                 generators: dict[str, np.random.Generator]) -> RunState:
-    """The run state of a checkpoint, with the RNG states and (when saved) the buffers put back in place;
-    the agent's networks are loaded by the caller. A checkpoint may be mid-episode (taken at the very end):
+    """The run state of a checkpoint, with the RNG states, the algorithm's counters and its buffers put back
+    in place; the networks are loaded by the caller. A checkpoint may be mid-episode (taken at the very end):
     the resumed run starts a new episode."""
     torch.set_rng_state(state["torch_rng"].cpu())  # map_location may have moved it to the GPU
     rng = meta["rng"]
     checkpoint.set_global_rng_state(rng["global"])
-    checkpoint.set_generator_state(agent.rng, rng["agent"])
+    checkpoint.set_generator_state(algorithm.rng, rng["agent"])
     for name, gen in generators.items():
         checkpoint.set_generator_state(gen, rng[name])
+    algorithm.load_extra_state(meta["algorithm"])
     if arrays is not None:
-        if agent.rl_buffer is not None:
-            agent.rl_buffer.load_state_dict({k[3:]: v for k, v in arrays.items() if k.startswith("rl/")})
-        if agent.context_buffer is not None:
-            agent.context_buffer.load_state_dict({k[3:]: v for k, v in arrays.items() if k.startswith("dc/")})
-    # counters added after format 2 (refreshed, skipped_bursts) take their defaults in older checkpoints
-    run = RunState(**{name: meta[name] for name in RunState.json_fields() if name in meta or name in FORMAT_2})
+        for name, buffer in algorithm.replay_buffers().items():
+            prefix = f"{name}/"
+            buffer.load_state_dict({k[len(prefix):]: v for k, v in arrays.items() if k.startswith(prefix)})
+    run = RunState(**{name: meta[name] for name in RunState.json_fields()})
     run.stats = {key: [values] for key, values in state["stats"].items()}
     return run

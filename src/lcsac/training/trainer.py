@@ -1,8 +1,8 @@
-"""The training loop of Algorithm 1 and the public `LCSAC` API.
+"""The training loop of Algorithm 1, the same for every algorithm, and the public API on top of it.
 
-Every env step: act with c_t from the current episode's history, store the step in D_c and D_rl, and
-compute c_{t+1}. Every N_rl steps: N_rl · rl_updates_per_step SAC updates. Every N_c steps:
-N_c · context_updates_per_step encoder updates. Every `eval_every` steps: evaluation on a separate env.
+Every env step: act with the context in hand (the algorithm's `History`), store the step, compute the next
+context, and run whatever updates the algorithm's schedule has due (`Algorithm.update`). Every `eval_every`
+steps: evaluation on a separate env. `SAC`, `LCSAC` and `RSAC` are this trainer with their algorithm.
 
 Checkpoints are taken at episode ends (the first one after every `checkpoint_every` steps, on Ctrl-C
 or SIGTERM, and at the end), where the whole run state is plain data: networks, optimisers, buffers,
@@ -28,8 +28,8 @@ from lcsac import envs
 from lcsac.training import checkpoint
 from lcsac.training import lock
 from lcsac.training import run_dir as run_files
-from lcsac.algorithms.agent_old import Agent
-from lcsac.config import READ_WHERE, RESOLVED, SB3_ALGOS, Config, ConfigError
+from lcsac import algorithms
+from lcsac.config import SB3_ALGOS, Config, ConfigError
 from lcsac.evaluation.evaluate import ContextSamples, evaluate, make_eval_env
 from lcsac.training.logger import RunLogger
 from lcsac.evaluation.policy import Policy
@@ -40,14 +40,9 @@ RESUMABLE_CHANGES = ("steps", "device", "threads")  # config fields a resume may
 
 def config_changes(saved: Config, now: Config, ignore=RESUMABLE_CHANGES) -> dict[str, tuple[Any, Any]]:
     """field -> (saved value, value now) for every field outside `ignore` where a run's saved config and the
-    config it is resumed (or re-run) with differ (a RESOLVED field: where what it resolves to differs; a
-    READ_WHERE field: only where one of the two reads it)."""
-    def same(k: str, v: Any) -> bool:
-        if k in READ_WHERE and not (getattr(saved, READ_WHERE[k]) or getattr(now, READ_WHERE[k])):
-            return True
-        return getattr(saved, RESOLVED[k]) == getattr(now, RESOLVED[k]) if k in RESOLVED else getattr(now, k) == v
-
-    return {k: (v, getattr(now, k)) for k, v in saved.to_dict().items() if k not in ignore and not same(k, v)}
+    config it is resumed (or re-run) with differ (`auto` compared as it resolves)."""
+    before, after = saved.saved_dict(), now.saved_dict()
+    return {k: (v, after[k]) for k, v in before.items() if k not in ignore and after[k] != v}
 
 
 DEAD_SATURATED, DEAD_STD = 0.95, 1e-3  # a context this saturated, or with this little spread, is dead
@@ -72,28 +67,32 @@ def seed_everything(seed: int) -> None:
     torch.manual_seed(seed)
 
 
-class LCSAC:
-    """Train and evaluate LC-SAC (or plain SAC with `algo="sac"`) on a Gymnasium environment.
+class Trainer:
+    """Train and evaluate one algorithm (`config.algo`) on a Gymnasium environment.
 
-    >>> model = LCSAC(Config(env="lcsac/PointGoal-v0", steps=20_000))
+    >>> model = Trainer(Config(algo="lcsac", env="lcsac/PointGoal-v0", steps=20_000))
     >>> model.learn(out="runs/demo")      # doctest: +SKIP
     >>> model.evaluate(episodes=10)       # doctest: +SKIP
     """
 
+    algo: str | None = None  # set by the public classes (`SAC`, `LCSAC`, `RSAC`): the algorithm they train
+
     def __init__(self, config: Config | None = None, **overrides) -> None:
         config = config or Config()
+        if self.algo is not None and config.algo != self.algo:
+            overrides = {"algo": self.algo, **overrides}
         self.config = cfg = config.replace(**overrides) if overrides else config
         if cfg.algo in SB3_ALGOS:
-            raise ConfigError(f"algo={cfg.algo} is a Stable-Baselines3 baseline: use lcsac.baselines.Baseline")
+            raise ConfigError(f"algo={cfg.algo} is a Stable-Baselines3 baseline: use lcsac.experiments.sb3.Baseline")
         if cfg.device.startswith("cuda") and not torch.cuda.is_available():
             raise ConfigError(f"device={cfg.device}: CUDA is not available on this machine (use cpu)")
         torch.set_num_threads(cfg.threads or available_cores())
         seed_everything(cfg.seed)
-        self.env = envs.make_for_run(cfg.env, cfg.max_episode_steps, cfg.history_length)
+        self.env = envs.make(cfg.env, cfg.max_episode_steps)
         self.eval_env = make_eval_env(cfg)
         self.env.action_space.seed(cfg.seed)
-        self.agent = Agent(cfg, self.env.observation_space, self.env.action_space)
-        self.history = self.agent.history(training=True)
+        self.algorithm = algorithms.build(cfg, self.env.observation_space, self.env.action_space)
+        self.history = self.algorithm.history(training=True)
         self.run = RunState(next_checkpoint=cfg.checkpoint_every)  # everything a checkpoint's meta holds
         self.interrupted = False  # the last `learn` stopped early on a signal
         self._warned_dead = False
@@ -114,17 +113,17 @@ class LCSAC:
     def policy(self, deterministic: bool = True) -> Policy:
         """The agent acting step by step in a loop of your own: `reset(obs)`, `act(obs)`, `observe(reward,
         next_obs)` (lcsac.policy); its actions are those of `evaluate`."""
-        return Policy(self.agent, deterministic)
+        return Policy(self.algorithm, deterministic)
 
     def nbytes(self) -> int:
         """About the size of one checkpoint."""
-        return self.agent.nbytes()
+        return self.algorithm.nbytes()
 
     def evaluate(self, episodes: int | None = None, samples: ContextSamples | None = None
                  ) -> dict[str, float | None]:
         """Return mean and std, success rate and `probe_r2` (None where they do not apply); `samples`
         receives the contexts acted with and the hidden tasks (for `lcsac probe`)."""
-        return evaluate(self.agent, self.eval_env, episodes or self.config.eval_episodes, samples)
+        return evaluate(self.algorithm, self.eval_env, episodes or self.config.eval_episodes, samples)
 
     def learn(self, out: str | Path | None = None, progress: bool | None = None) -> list[dict]:
         """Train up to `config.steps` env steps; returns the evaluation rows (also in `out/eval.csv`).
@@ -182,23 +181,24 @@ class LCSAC:
         self.run.seeded = True
         self.obs, _ = self._call_env(lambda: self.env.reset(seed=seed))
         self._check_finite("observation", self.obs)
-        self.context = self.history.reset() if self.history is not None else np.zeros(0, np.float32)
+        self.history.reset()
         self.run.needs_reset = False
 
     def _env_step(self) -> None:
-        cfg, agent, run = self.config, self.agent, self.run
+        cfg, algorithm, run = self.config, self.algorithm, self.run
+        context = self.history.context  # c_t, as the algorithm last left it
         if run.step <= cfg.update_start:
             act = self.env.action_space.sample()
         else:
-            act = agent.act(self.obs, self.context)
+            act = algorithm.act(self.obs, context)
             self._check_finite("action", act)
         next_obs, rew, terminated, truncated, _ = self._call_env(lambda: self.env.step(act))
         rew = float(rew)
         self._check_finite("observation", next_obs)
         self._check_finite("reward", rew)
-        next_context = self.history.push(self.obs, act, rew) if self.history is not None else self.context
-        agent.store(self.obs, act, rew, next_obs, terminated, truncated, self.context, next_context)
-        self.obs, self.context = next_obs, next_context
+        next_context = self.history.push(self.obs, act, rew)
+        algorithm.store(self.obs, act, rew, next_obs, terminated, truncated, context, next_context)
+        self.obs = next_obs
         run.episode_return += rew
         if terminated or truncated:
             run.episode_returns.append(run.episode_return)
@@ -206,43 +206,9 @@ class LCSAC:
             run.needs_reset = True
 
     def _updates(self) -> None:
-        cfg, agent, step = self.config, self.agent, self.run.step
-        if step < cfg.update_start:
-            return
-        train_encoder = cfg.uses_context and not cfg.freeze_encoder
-        if train_encoder and step == max(cfg.update_start, 1) and cfg.context_warmup_updates:
-            self._train_encoder(cfg.context_warmup_updates)  # a context worth using before SAC starts
-        if step % cfg.rl_update_every == 0:
-            burst = agent.update_rl(cfg.burst(cfg.rl_update_every, cfg.rl_updates_per_step))
-            self._collect(burst)
-            if agent.rsac is not None:  # the actor's encoder has changed: act with its context as it now is
-                self.context = self.history.refresh()
-        if train_encoder and step % cfg.context_update_every == 0 and self._refresh_affordable():
-            self._train_encoder(cfg.burst(cfg.context_update_every, cfg.context_updates_per_step))
-
-    def _refresh_affordable(self) -> bool:
-        """With `refresh_budget` B: an encoder burst runs only if the refresh it needs keeps the stored steps
-        refreshed so far within B per env step taken. A refresh costs one window per stored step, so over a
-        long run with a large buffer its cost grows with the square of the run's length; this bounds it to
-        B stored steps per env step (the encoder is updated less often once D_rl is large), and SAC still
-        never sees contexts of an encoder other than the one it acts with."""
-        cfg, run = self.config, self.run
-        if not (cfg.refresh_contexts and cfg.refresh_budget):
-            return True
-        if run.refreshed + len(self.agent.rl_buffer) <= cfg.refresh_budget * run.step:
-            return True
-        run.skipped_bursts += 1
-        return False
-
-    def _train_encoder(self, updates: int) -> None:
-        """A burst of encoder updates; then D_rl's contexts (with `refresh_contexts`) and the context in
-        hand are recomputed, so that SAC learns from and acts with the encoder as it now is."""
-        self.agent.update_input_statistics()
-        self._collect([self.agent.update_encoder() for _ in range(updates)])
-        if self.config.refresh_contexts:
-            self.agent.refresh_contexts()
-            self.run.refreshed += len(self.agent.rl_buffer)
-        self.context = self.history.refresh()
+        if self.run.step >= self.config.update_start:
+            for burst in self.algorithm.update(self.run.step):
+                self._collect(burst)
 
     def _collect(self, burst: list[dict[str, torch.Tensor]]) -> None:
         """Keep a burst's statistics for train.csv; one host sync per burst checks they are finite."""
@@ -304,7 +270,7 @@ class LCSAC:
     def _start_logging(self, out: Path) -> RunLogger:
         out.mkdir(parents=True, exist_ok=True)
         self.config.to_yaml(out / run_files.CONFIG)
-        columns = [*self.agent.stat_columns, "episode_return", "steps_per_s"]
+        columns = [*self.algorithm.stat_columns, "episode_return", "steps_per_s"]
         return RunLogger(out, columns, keep_rows=self.run.log_rows)
 
     # ------------------------------------------------------------------ checkpoints
@@ -313,7 +279,7 @@ class LCSAC:
         if logger is not None:
             self.run.log_rows = list(logger.rows)
         self.run.wall_s, self._start = self._wall(), time.perf_counter()  # fold this session's time in
-        save_run(directory, self.run, self.agent, self.config, self._generators())
+        save_run(directory, self.run, self.algorithm, self.config, self._generators())
 
     def _generators(self) -> dict[str, np.random.Generator]:
         return {"env": self.env.unwrapped.np_random, "env_action": self.env.action_space.np_random,
@@ -326,7 +292,7 @@ class LCSAC:
 
     @classmethod
     def load(cls, run_dir: str | Path, device: str | None = None, resume: bool = False,
-             **overrides) -> LCSAC:
+             **overrides) -> Trainer:
         """The model of a run directory (its `config.yaml` and checkpoint).
 
         With `resume=True` everything is restored (buffers, RNG states, counters) so that `learn(out=run_dir)`
@@ -335,25 +301,25 @@ class LCSAC:
         run_dir = Path(run_dir)
         if not (run_dir / run_files.CONFIG).exists():
             raise ConfigError(f"{run_dir}: not a run directory (no {run_files.CONFIG})")
-        config = Config.from_yaml(run_dir / run_files.CONFIG, saved=True)
+        config = Config.from_yaml(run_dir / run_files.CONFIG)
         changes = {k: v for k, v in {**overrides, "device": device}.items() if v is not None}
         if set(changes) - set(RESUMABLE_CHANGES):
             raise ConfigError(f"a resumed run may change only {', '.join(RESUMABLE_CHANGES)}; "
                               f"got {', '.join(sorted(set(changes) - set(RESUMABLE_CHANGES)))}")
         config = config.replace(**changes) if changes else config
         state, meta, arrays = checkpoint.load(run_dir / run_files.CHECKPOINT, config.device, with_arrays=resume)
-        saved = Config.from_dict(meta["config"], saved=True)
+        saved = Config.from_dict(meta["config"])
         differ = [f"{k}: checkpoint {v!r}, now {x!r}" for k, (v, x) in config_changes(saved, config).items()]
         if differ:
             raise checkpoint.CheckpointError(f"{run_dir}: {run_files.CONFIG} does not match the checkpoint "
                                              f"({'; '.join(differ)})")
-        model = cls(config)
+        model = _class_of(config.algo, cls)(config)
         try:
-            model.agent.load_state_dict(state["agent"])
+            model.algorithm.load_state_dict(state["agent"])
         except (KeyError, ValueError, RuntimeError) as e:
             raise checkpoint.CheckpointError(f"{run_dir}: checkpoint does not fit this config ({e})") from None
         if resume:
-            model.run = restore_run(state, meta, arrays, model.agent, model._generators())
+            model.run = restore_run(state, meta, arrays, model.algorithm, model._generators())
         else:
             model.run.step = int(meta["step"])
         return model
@@ -373,3 +339,29 @@ def _catch_stop_signals(stop: threading.Event):
 
     previous = {s: signal.signal(s, handler) for s in (signal.SIGINT, signal.SIGTERM)}
     return lambda: [signal.signal(s, h) for s, h in previous.items()]
+
+
+class SAC(Trainer):
+    """Soft Actor-Critic: `SAC(env="HalfCheetah-v5", steps=200_000).learn(out="runs/hc")`."""
+
+    algo = "sac"
+
+
+class LCSAC(Trainer):
+    """Latent-Context SAC: `LCSAC(env="lcsac/PointGoal-v0", steps=50_000).learn(out="runs/pg")`."""
+
+    algo = "lcsac"
+
+
+class RSAC(Trainer):
+    """Recurrent SAC (Ni et al., 2022): `RSAC(env="lcsac/PointGoal-v0").learn()`."""
+
+    algo = "rsac"
+
+
+def _class_of(algo: str, asked: type[Trainer]) -> type[Trainer]:
+    """The public class of `algo` (a `load` through `Trainer` gives the run's own), or `asked` if it has none."""
+    found = next((c for c in (SAC, LCSAC, RSAC) if c.algo == algo), None)
+    if asked.algo is not None and asked.algo != algo:
+        raise ConfigError(f"{asked.__name__}.load: the run is algo={algo}; load it with Trainer.load")
+    return found or asked
