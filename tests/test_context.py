@@ -5,18 +5,18 @@ import numpy as np
 import pytest
 import torch
 
-from lcsac import LCSAC
-from lcsac.context.history import ContextHistory, StepWeights
+from lcsac import Trainer
 from lcsac.context.encoder import ContextEncoder
+from lcsac.context.history import ContextHistory, StepWeights
 
 
 @pytest.mark.parametrize("mode", ["window", "episode"])
 def test_acting_context_equals_context_recomputed_from_buffer(mode, tiny):
     # No updates (update_start > steps): the encoder is the same at collection time and now.
-    model = LCSAC(tiny(update_start=10_000, steps=400, context_mode=mode, window=8,
+    model = Trainer(tiny(update_start=10_000, steps=400, context_mode=mode, window=8,
                          eval_every=10_000, refresh_contexts=mode == "window"))
     model.learn()
-    agent = model.agent
+    agent = model.algorithm
     slots = np.arange(len(agent.rl_buffer))
     if mode == "episode":  # training windows in episode mode cover the first l steps of an episode
         slots = slots[agent.context_buffer.offset[slots] < 8]
@@ -36,9 +36,9 @@ def test_acting_context_equals_context_recomputed_from_buffer(mode, tiny):
 
 
 def test_next_context_is_the_context_acted_with_at_the_next_step(tiny):
-    model = LCSAC(tiny(update_start=10_000, steps=300, eval_every=10_000))
+    model = Trainer(tiny(update_start=10_000, steps=300, eval_every=10_000))
     model.learn()
-    rl, dc = model.agent.rl_buffer, model.agent.context_buffer
+    rl, dc = model.algorithm.rl_buffer, model.algorithm.context_buffer
     n = len(rl)
     same_episode = dc.offset[1:n] == dc.offset[: n - 1] + 1
     np.testing.assert_array_equal(rl.next_context[: n - 1][same_episode], rl.context[1:n][same_episode])
@@ -46,21 +46,21 @@ def test_next_context_is_the_context_acted_with_at_the_next_step(tiny):
 
 
 def test_first_context_of_an_episode_is_the_all_padding_context(tiny):
-    model = LCSAC(tiny(update_start=10_000, steps=200, eval_every=10_000))
+    model = Trainer(tiny(update_start=10_000, steps=200, eval_every=10_000))
     model.learn()
-    rl, dc = model.agent.rl_buffer, model.agent.context_buffer
+    rl, dc = model.algorithm.rl_buffer, model.algorithm.context_buffer
     starts = dc.offset[: len(rl)] == 0
     assert starts.sum() == 4  # 200 steps of 50-step episodes
-    history = model.agent.history(training=False)
+    history = model.algorithm.history(training=False)
     np.testing.assert_allclose(rl.context[: len(rl)][starts], np.repeat(history.reset()[None], 4, 0),
                                atol=1e-6)
 
 
 @pytest.mark.parametrize("mode", ["window", "episode"])
 def test_refresh_after_an_encoder_change_equals_recomputing_the_window(mode, tiny):
-    model = LCSAC(tiny(update_start=10_000, steps=1, context_mode=mode, window=6,
+    model = Trainer(tiny(update_start=10_000, steps=1, context_mode=mode, window=6,
                        refresh_contexts=mode == "window"))
-    history, encoder = model.agent.history(training=False), model.agent.encoder
+    history, encoder = model.algorithm.history(training=False), model.algorithm.encoder
     rng = np.random.default_rng(0)
     history.reset()
     steps = [(rng.standard_normal(2), rng.uniform(-1, 1, 2), float(rng.standard_normal())) for _ in range(9)]
@@ -85,9 +85,9 @@ def test_refresh_after_an_encoder_change_equals_recomputing_the_window(mode, tin
 
 
 def test_recomputed_contexts_equal_the_stored_ones_while_the_encoder_is_unchanged(tiny):
-    model = LCSAC(tiny(update_start=10_000, steps=300, recompute_context=True, eval_every=10_000))
+    model = Trainer(tiny(update_start=10_000, steps=300, recompute_context=True, eval_every=10_000))
     model.learn()
-    agent = model.agent
+    agent = model.algorithm
     slots = np.arange(len(agent.rl_buffer))
     c, c_next = agent.recompute_contexts(slots)
     np.testing.assert_allclose(c.numpy(), agent.rl_buffer.context[slots], atol=1e-5)
@@ -98,9 +98,9 @@ def test_recomputed_contexts_equal_the_stored_ones_while_the_encoder_is_unchange
 
 @pytest.mark.parametrize("bootstrap", ["next", "current", "start"])
 def test_bootstrap_context_picks_the_context_of_the_td_targets_next_state(tiny, bootstrap):
-    model = LCSAC(tiny(update_start=10_000, steps=300, eval_every=10_000, bootstrap_context=bootstrap))
+    model = Trainer(tiny(update_start=10_000, steps=300, eval_every=10_000, bootstrap_context=bootstrap))
     model.learn()
-    agent, seen = model.agent, []
+    agent, seen = model.algorithm, []
     agent._sac_update = lambda batch: seen.append(batch) or {}
     agent.update_rl(20)
     rl, starts = agent.rl_buffer, 0
@@ -123,9 +123,9 @@ def test_bootstrap_context_picks_the_context_of_the_td_targets_next_state(tiny, 
 @pytest.mark.parametrize("mode", ["window", "episode"])
 def test_bootstrap_start_holds_in_the_encoders_critic_term(tiny, mode):
     # beta_critic's L_critic on D_c's windows takes c in V(s', .) at an episode's first step, c' elsewhere
-    model = LCSAC(tiny(update_start=10_000, steps=300, eval_every=10_000, context_mode=mode, beta_critic=0.5))
+    model = Trainer(tiny(update_start=10_000, steps=300, eval_every=10_000, context_mode=mode, beta_critic=0.5))
     model.learn()
-    agent = model.agent
+    agent = model.algorithm
     windows = agent.context_buffer.sample_windows(256, np.random.default_rng(0), agent.config.window,
                                                   agent.objective.ahead, mode)
     first = torch.as_tensor(windows.first)

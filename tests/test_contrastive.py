@@ -2,8 +2,8 @@ import math
 
 import torch
 
-from lcsac.context.infonce import InfoNCE
 from lcsac.context.encoder import ContextEncoder
+from lcsac.context.infonce import InfoNCE
 
 
 def test_infonce_matches_hand_computed_value():

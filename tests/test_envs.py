@@ -225,9 +225,9 @@ def test_lcsac_envs_lists_every_family(capsys):
 
 
 def test_training_on_metaworld_reports_success_rate(tiny, tmp_path):
-    from lcsac import LCSAC
+    from lcsac import Trainer
 
-    LCSAC(tiny(env="metaworld/reach-v3-2", steps=300, update_start=100, max_episode_steps=100,
+    Trainer(tiny(env="metaworld/reach-v3-2", steps=300, update_start=100, max_episode_steps=100,
                eval_episodes=2)).learn(out=tmp_path / "run")
     rows = (tmp_path / "run" / "eval.csv").read_text().splitlines()
     assert len(rows) == 3  # header, step 0, step 300

@@ -2,19 +2,18 @@
 gradients, heads on anchors only) match straightforward reference updates on the same batch and seed."""
 
 import copy
-import shutil
 
 import numpy as np
 import pytest
 import torch
 import torch.nn.functional as F
+from conftest import RefSAC as SAC
 from torch import nn
 
-from lcsac.algorithms.agent_old import Agent
+from lcsac.algorithms import build
+from lcsac.algorithms.losses import Batch
 from lcsac.config import Config
 from lcsac.envs import make
-from lcsac.algorithms.fused import FusedUpdate
-from lcsac.algorithms.networks import SAC, Batch
 
 
 def linear_from_ensemble(layer, i: int) -> nn.Linear:
@@ -39,7 +38,7 @@ def test_sac_update_matches_a_straightforward_reference(path):
     torch.manual_seed(0)
     sac = SAC(5, 2, 3, -2 * np.ones(2), 2 * np.ones(2), hidden_sizes=[32, 32], lr=1e-3, gamma=0.99, tau=0.05,
               alpha=0.2, autotune_alpha=False)
-    update = FusedUpdate(sac) if path == "fused" else sac.update
+    update = sac.fused() if path == "fused" else sac.update
     q, q_target = critic_modules(sac.critic), critic_modules(sac.critic_target)
     actor = copy.deepcopy(sac.actor)
     q_opt = torch.optim.Adam([p for net in q for p in net.parameters()], lr=1e-3, foreach=False)
@@ -83,15 +82,12 @@ def test_sac_update_matches_a_straightforward_reference(path):
                 torch.testing.assert_close(layer.bias[i, 0], net[2 * k].bias, atol=1e-5, rtol=0)
 
 
-@pytest.mark.parametrize(("context_dim", "hidden", "autotune", "compiled", "layer_norm"), [
-    (0, [16], True, False, False), (4, [24, 16, 8], True, False, False), (2, [32, 32], False, False, False),
-    (2, [32, 32], True, False, True), (4, [24, 16, 8], False, False, True),
-    (4, [24, 16, 8], True, False, "first"), (2, [32, 32], False, False, "last"),
-    *[pytest.param(2, [32, 32], True, True, layer_norm, marks=pytest.mark.skipif(
-        shutil.which("g++") is None and shutil.which("cc") is None, reason="torch.compile needs a C++ compiler"))
-      for layer_norm in (False, True)],
+@pytest.mark.parametrize(("context_dim", "hidden", "autotune", "layer_norm"), [
+    (0, [16], True, False), (4, [24, 16, 8], True, False), (2, [32, 32], False, False),
+    (2, [32, 32], True, True), (4, [24, 16, 8], False, True), (4, [24, 16, 8], True, "first"),
+    (2, [32, 32], False, "last"),
 ])
-def test_fused_sac_update_equals_the_autograd_one(context_dim, hidden, autotune, compiled, layer_norm):
+def test_fused_sac_update_equals_the_autograd_one(context_dim, hidden, autotune, layer_norm):
     """Same parameters, optimiser moments, alpha and statistics over several steps, for any depth and width,
     with or without the LayerNorm critic."""
     torch.manual_seed(0)
@@ -109,7 +105,7 @@ def test_fused_sac_update_equals_the_autograd_one(context_dim, hidden, autotune,
             params = [dict(plain.named_parameters())[n] for n, p in fused.named_parameters()
                       if any(p is q for q in getattr(fused, name).param_groups[0]["params"])]
             setattr(plain, name, torch.optim.Adam(params, lr=3e-3, fused=True))
-    update = FusedUpdate(fused, compile=compiled)
+    update = fused.fused()
     g = torch.Generator().manual_seed(1)
     for step in range(6):
         b = Batch(torch.randn(48, context_dim, generator=g), torch.randn(48, 6, generator=g),
@@ -122,7 +118,7 @@ def test_fused_sac_update_equals_the_autograd_one(context_dim, hidden, autotune,
         ref = plain.update(b)
         for key in ref:
             torch.testing.assert_close(mine[key], ref[key], atol=1e-5, rtol=1e-5)
-    for (name, p), q in zip(fused.state_dict().items(), plain.state_dict().values(), strict=True):
+    for (name, p), q in zip(fused.nets.state_dict().items(), plain.nets.state_dict().values(), strict=True):
         torch.testing.assert_close(p, q, atol=1e-5, rtol=0, msg=name)
     for name in ("q_optimizer", "pi_optimizer"):
         for sp, sq in zip(getattr(fused, name).state.values(), getattr(plain, name).state.values(), strict=True):
@@ -131,15 +127,14 @@ def test_fused_sac_update_equals_the_autograd_one(context_dim, hidden, autotune,
     if autotune:
         assert fused.log_alpha.item() != pytest.approx(np.log(0.3))  # alpha moved, and equally in both
     assert all(p.grad is None for p in fused.parameters())  # the fused path leaves .grad alone
-    assert update.compiled == compiled  # and compiling really happened (no silent fallback)
     assert update.unsupported is None  # the hand-written gradients ran, not the fallback
 
 
 def test_encoder_update_matches_a_straightforward_reference():
     env = make("lcsac/PointGoal-v0")
     torch.manual_seed(0)
-    agent = Agent(Config(encoder_hidden=16, context_batch_size=32, buffer_size=2000, encoder_lr=1e-3,
-                         encoder_objective="infonce"), env.observation_space,
+    agent = build(Config(encoder_hidden=16, batch_size=32, buffer_size=2000, encoder_lr=1e-3,
+                         encoder_objective="infonce", context_squash="none"), env.observation_space,
                   env.action_space)
     rng = np.random.default_rng(0)
     for t in range(600):
@@ -148,8 +143,10 @@ def test_encoder_update_matches_a_straightforward_reference():
     encoder, W = copy.deepcopy(agent.encoder), copy.deepcopy(agent.objective.W)
     opt = torch.optim.Adam([*encoder.parameters(), W], lr=1e-3, foreach=False)
     for _ in range(3):
-        windows = agent.context_buffer.sample_windows(32, rng, 20)
-        agent.update_encoder(windows)
+        state = agent.rng.bit_generator.state
+        windows = agent.context_buffer.sample_windows(32, agent.rng, 20)
+        agent.rng.bit_generator.state = state  # update_encoder draws the same windows
+        agent.update_encoder()
 
         seq = torch.as_tensor(windows.seq)
         dist, _ = encoder(seq[:, :20])  # heads on every step, then take the last
@@ -164,30 +161,3 @@ def test_encoder_update_matches_a_straightforward_reference():
     for mine, ref in zip(agent.encoder.parameters(), encoder.parameters(), strict=True):
         torch.testing.assert_close(mine, ref, atol=1e-5, rtol=0)
     torch.testing.assert_close(agent.objective.W, W, atol=1e-5, rtol=0)
-
-
-def test_a_failing_compile_warns_once_and_gives_the_uncompiled_numbers(monkeypatch):
-    def broken_compile(fn, **kwargs):
-        def run(*args):
-            raise RuntimeError("no C++ compiler found")
-        return run
-
-    monkeypatch.setattr(torch, "compile", broken_compile)
-    torch.manual_seed(0)
-    sac = SAC(4, 2, 0, -np.ones(2), np.ones(2), hidden_sizes=[16, 16], lr=1e-3, gamma=0.99, tau=0.05, alpha=0.2,
-              autotune_alpha=False)
-    twin = copy.deepcopy(sac)
-    twin.q_optimizer = torch.optim.Adam(twin.critic.parameters(), lr=1e-3, fused=True)
-    twin.pi_optimizer = torch.optim.Adam(twin.actor.parameters(), lr=1e-3, fused=True)
-    compiled, plain = FusedUpdate(sac, compile=True), FusedUpdate(twin)
-    g = torch.Generator().manual_seed(2)
-    b = Batch(torch.zeros(32, 0), torch.randn(32, 4, generator=g), torch.rand(32, 2, generator=g) * 2 - 1,
-              torch.randn(32, generator=g), torch.zeros(32, 0), torch.randn(32, 4, generator=g), torch.zeros(32))
-    torch.manual_seed(5)
-    with pytest.warns(RuntimeWarning, match="no C.. compiler found.*running it uncompiled"):
-        mine = compiled(b)
-    torch.manual_seed(5)
-    ref = plain(b)
-    assert not compiled.compiled
-    for key in ref:
-        torch.testing.assert_close(mine[key], ref[key])

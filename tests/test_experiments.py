@@ -9,14 +9,12 @@ import pytest
 import torch
 import yaml
 
-from lcsac import LCSAC
-from lcsac.training import checkpoint
-from lcsac.experiments import grid as experiments
-from lcsac import figures
-from lcsac.experiments import grid_state
-from lcsac.experiments import plotting
+from lcsac import Trainer, figures
 from lcsac.cli import main
 from lcsac.config import ConfigError
+from lcsac.experiments import grid as experiments
+from lcsac.experiments import grid_state, plotting
+from lcsac.training import checkpoint
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -90,7 +88,7 @@ def test_local_runner_completes_skips_and_resumes(tmp_path, capsys):
     # one run interrupted the way Ctrl-C does it: stopped at an episode end with a checkpoint
     runs = experiments.expand(experiments.load(grid))
     first = runs[0]
-    model = LCSAC(first.config)
+    model = Trainer(first.config)
     model._stop.set()
     model.learn(out=out / first.path, progress=False)
     assert model.interrupted and grid_state.status(out / first.path) == "partial"

@@ -6,11 +6,13 @@ import warnings
 import numpy as np
 import pytest
 import torch
+from conftest import RefSAC as SAC
 from torch import nn
 
-from lcsac.ops import kernels
 from lcsac.algorithms.fused import FusedUpdate
-from lcsac.algorithms.networks import SAC, Batch, TwinCritic
+from lcsac.algorithms.losses import Batch
+from lcsac.algorithms.networks import TwinCritic
+from lcsac.ops import kernels
 
 
 def make_sac(seed: int = 0, **kwargs) -> SAC:
@@ -39,10 +41,10 @@ def run_updates(update, sac: SAC, steps: int = 5) -> list[dict]:
 
 def test_the_public_fallbacks_give_the_fast_paths_parameters():
     fast, public = make_sac(), make_sac()
-    fast_stats = run_updates(FusedUpdate(fast), fast)
+    fast_stats = run_updates(fast.fused(), fast)
     with kernels.use_public():
         assert not any(kernels.available().values())
-        public_stats = run_updates(FusedUpdate(public), public)
+        public_stats = run_updates(public.fused(), public)
     assert any(kernels.available().values())  # the block restores the kernels
     for (name, p), q in zip(fast.state_dict().items(), public.state_dict().values(), strict=True):
         torch.testing.assert_close(p, q, atol=1e-5, rtol=0, msg=name)
@@ -84,7 +86,7 @@ def test_layer_norm_and_its_backward_equal_autograds_with_and_without_the_kernel
 
 def guarded_update(sac: SAC, match: str) -> FusedUpdate:
     with pytest.warns(RuntimeWarning, match=match) as caught:
-        update = FusedUpdate(sac)
+        update = sac.fused()
     assert len(caught) == 1 and update.unsupported is not None
     return update
 
@@ -117,10 +119,10 @@ def test_another_critic_input_order_is_caught_by_the_probe(monkeypatch):
 def test_an_optimiser_the_kernel_cannot_run_is_refused():
     sac = make_sac()
     sac.q_optimizer = torch.optim.Adam(sac.critic.parameters(), lr=1e-3, weight_decay=1e-4)
-    guarded_update(sac, "q_optimizer is not plain one-group Adam")
+    guarded_update(sac, "the q optimiser is not plain one-group Adam")
 
 
 def test_the_known_networks_take_the_fast_path_without_a_warning():
     with warnings.catch_warnings():
         warnings.simplefilter("error")
-        assert FusedUpdate(make_sac(autotune_alpha=False)).unsupported is None
+        assert make_sac(autotune_alpha=False).fused().unsupported is None

@@ -8,9 +8,9 @@ import torch
 from lcsac import envs
 from lcsac.config import PAPER, Config
 from lcsac.config.help import DEPARTURES, paper_differences
-from lcsac.context.reward_decoder import RewardDecoder
-from lcsac.envs.wrappers import TransitionHistory
+from lcsac.context.history import RawHistory
 from lcsac.context.probe import probe_r2, quadratic_features
+from lcsac.context.reward_decoder import RewardDecoder
 
 
 def test_probe_is_near_one_for_a_linear_code_of_the_task_and_near_zero_for_noise():
@@ -78,27 +78,28 @@ def test_reveal_is_refused_where_nothing_is_hidden():
         envs.make("mujoco/Hopper-v5?reveal=true")
 
 
-def test_history_observation_holds_exactly_the_k_transitions_before_t():
-    env = TransitionHistory(envs.make("lcsac/PointGoal-v0"), 3)
+def test_raw_history_holds_exactly_the_k_transitions_before_t():
+    env, history = envs.make("lcsac/PointGoal-v0"), RawHistory(2, 2, 3)
     obs, _ = env.reset(seed=0)
-    assert obs.shape == (2 + 3 * 5,) and not obs[2:].any()  # zeros before the start
-    seen, s = [], obs[:2]
+    context = history.reset()
+    assert context.shape == (3 * 5,) and not context.any()  # zeros before the start
+    seen = []
     for t in range(6):
         a = np.array([0.5, -0.2 * t], np.float32)
-        obs, r, *_ = env.step(a)
-        seen.append(np.concatenate([s, a, [r]]))
-        s = obs[:2]
+        next_obs, r, *_ = env.step(a)
+        seen.append(np.concatenate([obs, a, [r]]))
+        context, obs = history.push(obs, a, r), next_obs
         expected = ([np.zeros(5)] * 3 + seen)[-3:]  # oldest first
-        assert np.allclose(obs[2:], np.concatenate(expected), atol=1e-6), t
-    obs, _ = env.reset()
-    assert not obs[2:].any()  # a new episode starts empty
+        assert np.allclose(context, np.concatenate(expected), atol=1e-6), t
+    assert not history.reset().any()  # a new episode starts empty
 
 
 def test_history_length_reaches_the_agent(tiny):
-    from lcsac.training.trainer import LCSAC
+    from lcsac.training.trainer import Trainer
 
-    model = LCSAC(tiny(algo="sac", history_length=2, steps=10))
-    assert model.agent.obs_dim == 2 + 2 * 5
+    model = Trainer(tiny(algo="sac", history_length=2, steps=10))
+    assert model.algorithm.obs_dim == 2 and model.algorithm.context_dim == 2 * 5
+    assert model.algorithm.actor.trunk[0].in_features == 2 + 2 * 5
 
 
 def test_reward_decoder_loss_by_hand():
@@ -123,7 +124,7 @@ def test_reward_decoder_loss_by_hand():
 def test_reward_objective_trains_the_encoder_and_its_gradient_reaches_it():
     from tests.test_encoder_learning import predictable_agent
 
-    agent = predictable_agent(encoder_objective="reward", decode_horizon=5)
+    agent = predictable_agent(encoder_objective="reward")
     before = {k: v.clone() for k, v in agent.encoder.state_dict().items()}
     losses = [agent.update_encoder()["loss_reward"].item() for _ in range(60)]
     for name, value in agent.encoder.state_dict().items():
@@ -132,17 +133,19 @@ def test_reward_objective_trains_the_encoder_and_its_gradient_reaches_it():
 
 
 def test_refreshed_contexts_are_those_of_the_current_encoder(tiny):
-    from lcsac.training.trainer import LCSAC
+    from lcsac.context.refresh import refresh_contexts, window_contexts
+    from lcsac.training.trainer import Trainer
 
-    model = LCSAC(tiny(steps=700, buffer_size=500, context_update_every=100, refresh_contexts=True))
+    model = Trainer(tiny(steps=700, buffer_size=500, context_update_every=100, refresh_contexts=True))
     model.learn()  # the ring has wrapped: some steps' predecessors have left the FIFO
-    agent = model.agent
+    agent = model.algorithm
     with torch.no_grad():
         for p in agent.encoder.parameters():
             p.add_(0.1 * torch.randn_like(p))
-    agent.refresh_contexts(chunk=64)
+    refresh_contexts(agent.encoder, agent.rl_buffer, agent.context_buffer, agent.config.window, agent.device,
+                     chunk=64)
     slots = np.arange(len(agent.rl_buffer))
-    c, c_next = agent.recompute_contexts(slots)
+    c, c_next = window_contexts(agent.encoder, agent.context_buffer, slots, agent.config.window, agent.device)
     assert np.allclose(c.numpy(), agent.rl_buffer.context[slots], atol=1e-6)
     assert np.allclose(c_next.numpy(), agent.rl_buffer.next_context[slots], atol=1e-6)
 
@@ -150,13 +153,12 @@ def test_refreshed_contexts_are_those_of_the_current_encoder(tiny):
 def test_preset_paper_is_spec_section_1():
     c = Config.from_dict({"preset": "paper"})
     spec = dict(context_dim=5, window=20, encoder_hidden=128, hidden_sizes=[256, 256], lr=3e-4, encoder_lr=3e-4,
-                gamma=0.99, tau=0.005, alpha=0.2, autotune_alpha=False, batch_size=128, context_batch_size=128,
-                buffer_size=10**6, update_start=2000, rl_update_every=50, rl_updates_per_step=1.0,
+                gamma=0.99, tau=0.005, alpha=0.2, autotune_alpha=False, batch_size=128,
+                buffer_size=10**6, update_start=2000, rl_update_every=50,
                 context_update_every=5000, context_updates_per_step=1.0, context_type="deterministic",
-                context_mode="window", context_squash="none", positive="sar", anchors="last", horizon=1,
-                encoder_objective="infonce", beta_critic=0.0, beta_kl=0.0, freeze_encoder=False,
-                recompute_context=False, refresh_contexts=False, history_length=0, eval_every=10_000,
-                context_warmup_updates=0, critic_layer_norm="false", bootstrap_context="next",
+                context_squash="none", encoder_objective="infonce", beta_critic=0.0, beta_kl=0.0,
+                refresh_contexts=False, history_length=0, eval_every=10_000,
+                context_warmup_updates=0, critic_layer_norm="none", bootstrap_context="next",
                 eval_episodes=10)
     assert {k: getattr(c, k) for k in spec} == spec
     assert Config.from_dict({"preset": "paper", "window": 7}).window == 7  # explicit fields still win
@@ -169,14 +171,14 @@ def test_defaults_differ_from_the_paper_only_where_a_reason_is_recorded():
 
 
 def test_warmup_burst_runs_once_at_update_start_before_any_sac_update(tiny):
-    from lcsac.training.trainer import LCSAC
+    from lcsac.training.trainer import Trainer
 
-    model = LCSAC(tiny(steps=450, update_start=200, context_warmup_updates=7, context_update_every=10**6,
+    model = Trainer(tiny(steps=450, update_start=200, context_warmup_updates=7, context_update_every=10**6,
                        refresh_contexts=True))
-    agent, calls = model.agent, []
-    update_encoder, update_rl = agent.update_encoder, agent.update_rl
+    agent, calls = model.algorithm, []
+    update_encoder, batches = agent.update_encoder, agent.batches
     agent.update_encoder = lambda: calls.append(("encoder", model.step)) or update_encoder()
-    agent.update_rl = lambda n: calls.append(("sac", model.step)) or update_rl(n)
+    agent.batches = lambda n: calls.append(("sac", model.step)) or batches(n)
     model.learn()
     assert calls[:7] == [("encoder", 200)] * 7 and calls[7] == ("sac", 200)
     assert [c for c in calls if c[0] == "encoder"] == [("encoder", 200)] * 7  # and never again
@@ -189,11 +191,15 @@ def test_a_short_run_with_the_defaults_carries_the_goal_far_better_than_a_frozen
     this test had, it was fragile: seed 0 0.64 against 0.48 (2 threads), 0.77 against 0.48 (1 thread); seed 2
     0.48 against 0.44 with a return no better than the frozen encoder's, even at 15,000 steps. (At 5000 steps
     the two probes can still be level: a random LSTM's features say something about the goal.)"""
-    from lcsac.training.trainer import LCSAC
+    from lcsac.training.trainer import Trainer
     from tests.conftest import THREADS
 
     cfg = Config(steps=10_000, eval_every=10_000, eval_episodes=60, threads=THREADS)
-    trained, frozen = (LCSAC(c).learn()[-1] for c in (cfg, cfg.replace(freeze_encoder=True)))
+    trained = Trainer(cfg).learn()[-1]
+    frozen_model = Trainer(cfg)
+    frozen_model.algorithm.update_encoder = lambda: {}  # the encoder never trained: its random weights act
+    frozen_model.algorithm.encoder_burst = lambda n: []
+    frozen = frozen_model.learn()[-1]
     assert trained["probe_r2"] > frozen["probe_r2"] + 0.25, (trained, frozen)
     assert trained["return_mean"] > frozen["return_mean"] + 5.0, (trained, frozen)
 
@@ -217,28 +223,3 @@ def test_probe_split_puts_each_repeated_task_in_both_halves():
     episodes = np.arange(8)
     fit = _fitting_episodes(episodes, tasks)
     assert sorted(fit) == [0, 1, 4, 6]  # one of each repeated task, then every other task seen once
-
-
-def test_episode_mode_refresh_gives_back_the_contexts_acted_with_and_follows_the_encoder(tiny):
-    from lcsac.training.trainer import LCSAC
-
-    model = LCSAC(tiny(steps=460, update_start=10_000, buffer_size=300, context_mode="episode",
-                       refresh_contexts=True, eval_every=10_000))
-    model.learn()  # no updates: what was stored is what the current encoder gives; the ring has wrapped
-    agent = model.agent
-    stored = agent.rl_buffer.context.copy(), agent.rl_buffer.next_context.copy()
-    agent.refresh_contexts(chunk=32)
-    assert np.allclose(agent.rl_buffer.context, stored[0], atol=1e-5)
-    assert np.allclose(agent.rl_buffer.next_context, stored[1], atol=1e-5)
-    with torch.no_grad():
-        for p in agent.encoder.parameters():
-            p.add_(0.1 * torch.randn_like(p))
-    agent.refresh_contexts()
-    dc, slots = agent.context_buffer, np.arange(len(agent.rl_buffer))
-    recent = slots[(dc.offset[slots] < 8) & (dc.global_step(slots) - dc.offset[slots] >= dc.total - len(dc))]
-    batch = dc.windows(recent, window=8, horizon=1, mode="episode")
-    with torch.no_grad():
-        mu = agent.encoder(torch.as_tensor(batch.seq))[0].mu.numpy()
-    rows = np.arange(len(recent))
-    assert np.allclose(agent.rl_buffer.context[recent], mu[rows, batch.anchor], atol=1e-5)
-    assert np.allclose(agent.rl_buffer.next_context[recent], mu[rows, batch.anchor + 1], atol=1e-5)

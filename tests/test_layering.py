@@ -45,7 +45,7 @@ def test_modules_import_only_from_lower_layers():
         if path.name == "__init__.py" and path.parent == PACKAGE:
             continue  # the package re-exports the public API
         module = "envs" if path.parent.name == "envs" else path.stem
-        for imported in lcsac_imports(path) - {module, "__version__", "LCSAC", "Config"}:
+        for imported in lcsac_imports(path) - {module, "__version__", "Trainer", "Config"}:
             if imported not in layers or layers[imported] >= layers[module]:
                 wrong.append(f"{module} (layer {layers[module]}) imports {imported} "
                              f"(layer {layers.get(imported)})")

@@ -12,11 +12,11 @@ from pathlib import Path
 import pytest
 import yaml
 
-from lcsac import LCSAC
+from lcsac import Trainer
+from lcsac.cli import main
 from lcsac.experiments import grid as experiments
 from lcsac.experiments import grid_state
 from lcsac.training import lock
-from lcsac.cli import main
 from lcsac.training.lock import LOCK_FILE, DirectoryLock, LockError
 
 CLI = [sys.executable, "-m", "lcsac.cli"]
@@ -99,13 +99,13 @@ def test_a_lock_from_another_host_needs_a_stale_heartbeat_or_break_lock(tmp_path
 
 def test_the_lock_is_reentrant_within_a_process_and_learn_takes_it(tiny, tmp_path):
     with lock.hold(tmp_path / "run"):
-        model = LCSAC(tiny(algo="sac", steps=300))
+        model = Trainer(tiny(algo="sac", steps=300))
         model.learn(out=tmp_path / "run")  # the same process: allowed
         assert (tmp_path / "run" / LOCK_FILE).exists()  # still held by the outer `with`
     assert not (tmp_path / "run" / LOCK_FILE).exists()
     write_lock(tmp_path / "other", pid=os.getppid(), started=lock._start_time(os.getppid()))
     with pytest.raises(LockError):
-        LCSAC(tiny(algo="sac", steps=10)).learn(out=tmp_path / "other")
+        Trainer(tiny(algo="sac", steps=10)).learn(out=tmp_path / "other")
     assert not (tmp_path / "other" / "eval.csv").exists()
 
 
@@ -160,13 +160,13 @@ def test_a_second_runner_on_a_results_directory_is_refused(tmp_path, capsys):
 
 def test_status_of_a_results_directory(tiny, tmp_path, capsys):
     env = tmp_path / "env"
-    LCSAC(tiny(algo="sac", steps=200)).learn(out=env / "complete" / "seed0")
-    partial = LCSAC(tiny(algo="sac", steps=400, checkpoint_every=100))
+    Trainer(tiny(algo="sac", steps=200)).learn(out=env / "complete" / "seed0")
+    partial = Trainer(tiny(algo="sac", steps=400, checkpoint_every=100))
     partial._stop.set()  # as Ctrl-C does: stop at the first episode end, with a checkpoint
     partial.learn(out=env / "partial" / "seed0")
     assert partial.interrupted
     from lcsac.experiments.grid_state import record_failure
-    LCSAC(tiny(algo="sac", steps=100)).learn(out=env / "failed" / "seed0")
+    Trainer(tiny(algo="sac", steps=100)).learn(out=env / "failed" / "seed0")
     meta = env / "failed" / "seed0" / "checkpoint" / "meta.json"
     meta.write_text(json.dumps({**json.loads(meta.read_text()), "complete": False}))
     record_failure(env / "failed" / "seed0", RuntimeError("it broke\nTrainingError: step 7: non-finite loss_q"))

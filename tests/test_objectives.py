@@ -10,12 +10,12 @@ import torch
 import yaml
 from torch import nn
 
-from lcsac import LCSAC, envs
-from lcsac.experiments import grid_state
-from lcsac.context import objectives
+from lcsac import Trainer, envs
 from lcsac.config import Config
+from lcsac.context import objectives
 from lcsac.context.infonce import InfoNCE
 from lcsac.context.reward_decoder import RewardDecoder
+from lcsac.experiments import grid_state
 
 
 def test_every_config_choice_has_an_objective_and_every_objective_a_choice():
@@ -160,43 +160,43 @@ class MeanReward(nn.Module):
 def test_a_new_objective_trains_and_reaches_train_csv_without_touching_the_trainer(tiny, tmp_path, monkeypatch,
                                                                                    fields):
     monkeypatch.setitem(objectives.OBJECTIVES, "reward", lambda cfg, obs_dim, act_dim: MeanReward())
-    model = LCSAC(tiny(steps=600, **fields))
-    assert isinstance(model.agent.objective, MeanReward)
-    scale = model.agent.objective.scale.item()
+    model = Trainer(tiny(steps=600, **fields))
+    assert isinstance(model.algorithm.objective, MeanReward)
+    scale = model.algorithm.objective.scale.item()
     model.learn(out=tmp_path / "run", progress=False)
-    assert model.agent.objective.scale.item() != scale  # trained with the encoder
+    assert model.algorithm.objective.scale.item() != scale  # trained with the encoder
     with (tmp_path / "run" / "train.csv").open() as f:
         rows = list(csv.DictReader(f))
     expected = ["loss_mean_reward", *(["loss_kl"] if fields else []), "loss_presquash",  # the hinge: a default
                 *(["loss_critic_encoder"] if fields else []), "context_std", "saturated"]
     assert list(rows[0])[6 : 6 + len(expected)] == expected
     assert np.isfinite(float(rows[-1]["loss_mean_reward"]))
-    assert "mean_reward" in model.agent.state_dict()
+    assert "mean_reward" in model.algorithm.state_dict()
 
 
 def test_the_state_term_trains_in_the_loop_and_reaches_train_csv(tiny, tmp_path):
-    model = LCSAC(tiny(steps=600, env="lcsac/PointDynamics-v0", beta_state=1.0))
+    model = Trainer(tiny(steps=600, env="lcsac/PointDynamics-v0", beta_state=1.0))
     model.learn(out=tmp_path / "run", progress=False)
     with (tmp_path / "run" / "train.csv").open() as f:
         states = [row["loss_state"] for row in csv.DictReader(f) if row.get("loss_state")]
     assert states and all(np.isfinite(float(v)) and float(v) > 0 for v in states)
     # a resumed model has the decoder's state outputs (1 + obs_dim) in its checkpoint
-    assert LCSAC.load(tmp_path / "run").agent.objective.net[-1].out_features == 1 + 4
+    assert Trainer.load(tmp_path / "run").algorithm.objective.net[-1].out_features == 1 + 4
 
 
 def test_a_run_saved_before_the_state_decoder_existed_loads_as_it_ran(tiny, tmp_path):
     """Its config.yaml and checkpoint lack beta_state: it ran without the state decoder (LEGACY), so it
     loads with beta_state=0 and its decoder fits, though today's default is 1."""
     run = tmp_path / "old"
-    LCSAC(tiny(steps=300, beta_state=0.0)).learn(out=run, progress=False)
+    Trainer(tiny(steps=300, beta_state=0.0)).learn(out=run, progress=False)
     config = yaml.safe_load((run / "config.yaml").read_text())
     del config["beta_state"]
     (run / "config.yaml").write_text(yaml.safe_dump(config))
     meta = json.loads((run / "checkpoint" / "meta.json").read_text())
     del meta["config"]["beta_state"]
     (run / "checkpoint" / "meta.json").write_text(json.dumps(meta))
-    model = LCSAC.load(run, resume=True)
-    assert model.config.beta_state == 0.0 and model.agent.objective.net[-1].out_features == 1
+    model = Trainer.load(run, resume=True)
+    assert model.config.beta_state == 0.0 and model.algorithm.objective.net[-1].out_features == 1
     meta = grid_state.checkpoint_meta(run)
     assert grid_state.config_mismatch(meta, tiny(steps=300, beta_state=0.0)) is None
     assert "beta_state: run 0.0, grid 1.0" in grid_state.config_mismatch(meta, tiny(steps=300))

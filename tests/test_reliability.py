@@ -13,10 +13,10 @@ import numpy as np
 import pytest
 import torch
 
-from lcsac import LCSAC
+from lcsac import Trainer
+from lcsac.cli import main
 from lcsac.training import checkpoint
 from lcsac.training.checkpoint import CheckpointError
-from lcsac.cli import main
 from lcsac.training.trainer import TrainingError
 
 CLI = [sys.executable, "-m", "lcsac.cli"]
@@ -81,7 +81,7 @@ def test_resume_can_extend_a_finished_run_and_refuses_other_changes(tmp_path, ca
 
 
 def test_a_save_cut_short_leaves_the_previous_checkpoint_loadable(tiny, tmp_path, monkeypatch):
-    model = LCSAC(tiny(steps=300, checkpoint_every=100))
+    model = Trainer(tiny(steps=300, checkpoint_every=100))
     model.learn(out=tmp_path / "run")
     ckpt = tmp_path / "run" / "checkpoint"
     good_step = checkpoint.load(ckpt, with_arrays=False)[1]["step"]
@@ -98,7 +98,7 @@ def test_a_save_cut_short_leaves_the_previous_checkpoint_loadable(tiny, tmp_path
     monkeypatch.setattr(os, "replace", real_replace)
     assert not (ckpt / "meta.json").exists() and (tmp_path / "run" / "checkpoint.old" / "meta.json").exists()
     assert checkpoint.load(ckpt)[1]["step"] == good_step
-    resumed = LCSAC.load(tmp_path / "run", resume=True, steps=400)
+    resumed = Trainer.load(tmp_path / "run", resume=True, steps=400)
     resumed.learn(out=tmp_path / "run")
     assert resumed.step == 400 and checkpoint.load(ckpt)[1]["step"] == 400
 
@@ -115,11 +115,11 @@ class Payload:
 
 @pytest.mark.parametrize("victim", ["agent.pt", "buffers.npz", "meta.json"])
 def test_a_malicious_pickle_in_a_checkpoint_is_refused_and_runs_nothing(victim, tiny, tmp_path):
-    LCSAC(tiny(steps=100)).learn(out=tmp_path / "run")
+    Trainer(tiny(steps=100)).learn(out=tmp_path / "run")
     marker = tmp_path / "pwned"
     (tmp_path / "run" / "checkpoint" / victim).write_bytes(pickle.dumps(Payload(str(marker))))
     with pytest.raises(CheckpointError, match="refused"):
-        LCSAC.load(tmp_path / "run", resume=True)
+        Trainer.load(tmp_path / "run", resume=True)
     assert main(["eval", str(tmp_path / "run")]) == 2 or victim == "buffers.npz"
     assert not marker.exists()
 
@@ -138,17 +138,17 @@ class NaNAfter(gym.Wrapper):
 
 
 def test_nan_observation_stops_the_run_naming_step_and_quantity(tiny, tmp_path):
-    model = LCSAC(tiny(steps=1000, checkpoint_every=100))
+    model = Trainer(tiny(steps=1000, checkpoint_every=100))
     model.env = NaNAfter(model.env, at=333)
     with pytest.raises(TrainingError, match=r"step 333: non-finite observation"):
         model.learn(out=tmp_path / "run")
     _, meta, _ = checkpoint.load(tmp_path / "run" / "checkpoint")
     assert meta["step"] == 300  # the last good checkpoint is intact
-    assert LCSAC.load(tmp_path / "run", resume=True).step == 300
+    assert Trainer.load(tmp_path / "run", resume=True).step == 300
 
 
 def test_eval_of_a_run_stopped_early_says_so(tiny, tmp_path, capsys):
-    model = LCSAC(tiny(steps=1000, checkpoint_every=100))
+    model = Trainer(tiny(steps=1000, checkpoint_every=100))
     model.env = NaNAfter(model.env, at=333)
     with pytest.raises(TrainingError):
         model.learn(out=tmp_path / "run")
@@ -156,15 +156,15 @@ def test_eval_of_a_run_stopped_early_says_so(tiny, tmp_path, capsys):
     assert main(["eval", str(tmp_path / "run"), "--episodes", "1"]) == 0
     assert "stopped at step 300 of 1000" in capsys.readouterr().err
     finished = tmp_path / "finished"
-    LCSAC(tiny(steps=100)).learn(out=finished)
+    Trainer(tiny(steps=100)).learn(out=finished)
     capsys.readouterr()
     assert main(["eval", str(finished), "--episodes", "1"]) == 0
     assert "stopped at step" not in capsys.readouterr().err
 
 
 def test_nan_loss_stops_the_run(tiny, tmp_path):
-    model = LCSAC(tiny(steps=1000, checkpoint_every=200, update_start=100))
-    real = model.agent.update_rl
+    model = Trainer(tiny(steps=1000, checkpoint_every=200, update_start=100))
+    real = model.algorithm.update_rl
 
     def poisoned(updates):
         stats = real(updates)
@@ -172,7 +172,7 @@ def test_nan_loss_stops_the_run(tiny, tmp_path):
             stats[-1]["loss_q"] = torch.tensor(float("nan"))
         return stats
 
-    model.agent.update_rl = poisoned
+    model.algorithm.update_rl = poisoned
     with pytest.raises(TrainingError, match=r"step 450: non-finite loss_q"):
         model.learn(out=tmp_path / "run")
     assert checkpoint.load(tmp_path / "run" / "checkpoint")[1]["step"] == 400
@@ -244,7 +244,7 @@ def test_ctrl_c_saves_a_checkpoint_at_the_episode_end_and_the_run_resumes(tmp_pa
 
 
 def test_a_checkpoint_of_another_format_is_refused_saying_so(tiny, tmp_path):
-    LCSAC(tiny(steps=100)).learn(out=tmp_path / "run")
+    Trainer(tiny(steps=100)).learn(out=tmp_path / "run")
     meta_path = tmp_path / "run" / "checkpoint" / "meta.json"
     import json
 
@@ -252,4 +252,4 @@ def test_a_checkpoint_of_another_format_is_refused_saying_so(tiny, tmp_path):
     meta.update(format_version=1, lcsac_version="0.0.1")
     meta_path.write_text(json.dumps(meta))
     with pytest.raises(CheckpointError, match=r"format 1 \(written by lcsac 0.0.1\) is not format 2"):
-        LCSAC.load(tmp_path / "run")
+        Trainer.load(tmp_path / "run")

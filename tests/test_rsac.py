@@ -4,11 +4,11 @@ and the one protocol for acting and training."""
 import numpy as np
 import pytest
 import torch
+from conftest import RefSAC as SAC
 
-from lcsac import LCSAC, Config
-from lcsac.replay_buffers import ContextBuffer, SegmentBatch
+from lcsac import Config, Trainer
 from lcsac.algorithms.rsac import RecurrentSAC
-from lcsac.algorithms.networks import SAC
+from lcsac.replay_buffers import ContextBuffer, SegmentBatch
 
 OBS, ACT = 2, 1
 
@@ -151,40 +151,40 @@ def test_acting_context_equals_the_one_recomputed_from_the_buffer(tiny):
     """Record the contexts acted with after the last update burst (steps 1021-1039, the second half of an
     episode) and recompute them from D_c's segments with the final encoder: the refresh after a burst
     keeps acting and training one protocol."""
-    model = LCSAC(tiny(algo="rsac", steps=1039, update_start=900, rl_update_every=20, segment_batch_size=2,
+    model = Trainer(tiny(algo="rsac", steps=1039, update_start=900, rl_update_every=20, segment_batch_size=2,
                        burn_in=100, eval_every=100_000))
     acted = []
-    act = model.agent.act
+    act = model.algorithm.act
 
     def recording(obs, context, deterministic=False):
         if model.step > 1020 and not deterministic:  # training steps, not the final evaluation
             acted.append((model.step, context.copy()))
         return act(obs, context, deterministic)
 
-    model.agent.act = recording
+    model.algorithm.act = recording
     model.learn()
-    dc = model.agent.context_buffer
+    dc = model.algorithm.context_buffer
     steps = np.array([s for s, _ in acted]) - 1  # global step ids (step 1 is id 0)
     seg = tensors(dc.segments(steps % dc.capacity, length=1, burn_in=100))
     with torch.no_grad():
-        recomputed = RecurrentSAC.contexts(model.agent.acting_encoder, seg.seq, seg.position)[:, 0].numpy()
+        recomputed = RecurrentSAC.contexts(model.algorithm.acting_encoder, seg.seq, seg.position)[:, 0].numpy()
     np.testing.assert_allclose(np.array([c for _, c in acted]), recomputed, atol=1e-5)
     assert np.ptp(recomputed, axis=0).max() > 1e-3  # the context depends on the history
 
 
 def test_rsac_config_builds_no_d_rl_and_probes_its_actor_encoder(tiny):
-    model = LCSAC(tiny(algo="rsac", steps=300, update_start=200, segment_batch_size=2, eval_every=300))
+    model = Trainer(tiny(algo="rsac", steps=300, update_start=200, segment_batch_size=2, eval_every=300))
     rows = model.learn()
-    assert model.agent.rl_buffer is None and model.agent.encoder is None
+    assert model.algorithm.rl_buffer is None and model.algorithm.encoder is None
     assert rows[-1]["probe_r2"] is not None
-    assert set(model.agent.state_dict()) >= {"sac", "rsac_encoders", "q_optimizer", "pi_optimizer"}
+    assert set(model.algorithm.state_dict()) >= {"sac", "rsac_encoders", "q_optimizer", "pi_optimizer"}
     with pytest.raises(Exception, match="critic_encoder"):
         Config(algo="rsac", critic_encoder="three")
 
 
 def test_a_short_rsac_run_improves_on_the_untrained_policy(tiny):
     """Learning happens through the segment losses (the 50k-step PointGoal study shows how far: README)."""
-    model = LCSAC(tiny(algo="rsac", steps=3000, update_start=500, eval_every=3000, eval_episodes=20,
+    model = Trainer(tiny(algo="rsac", steps=3000, update_start=500, eval_every=3000, eval_episodes=20,
                        hidden_sizes=[64, 64], lr=1e-3, segment_batch_size=4))
     rows = model.learn()
     first, last = rows[0]["return_mean"], rows[-1]["return_mean"]

@@ -5,7 +5,7 @@ import dataclasses
 
 import torch
 
-from lcsac import LCSAC
+from lcsac import Trainer
 from lcsac.training import checkpoint
 from lcsac.training.run_state import RunState, restore_run, save_run
 
@@ -14,16 +14,16 @@ FORMAT_2_KEYS = {"format_version", "lcsac_version", "step", "config", "complete"
 
 
 def test_every_saved_field_round_trips_and_transient_ones_are_rebuilt(tiny, tmp_path):
-    model = LCSAC(tiny(steps=100))
+    model = Trainer(tiny(steps=100))
     run = RunState(step=73, seeded=True, next_checkpoint=500, episode_returns=[-3.5, -1.25],
                    eval_history=[{"step": 0, "return_mean": -40.0}], log_rows=[1, 0], wall_s=12.5,
                    stats={"loss_q": [torch.tensor([1.0, 2.0]), torch.tensor([3.0])]},
                    needs_reset=False, episode_return=-7.0)
-    save_run(tmp_path / "ck", run, model.agent, model.config, model._generators())
+    save_run(tmp_path / "ck", run, model.algorithm, model.config, model._generators())
     state, meta, arrays = checkpoint.load(tmp_path / "ck")
     assert set(meta) == FORMAT_2_KEYS | {"refreshed", "skipped_bursts"}  # format 2 plus two counters
-    back = restore_run(state, meta, arrays, model.agent, model._generators())
-    old = restore_run(state, {k: v for k, v in meta.items() if k in FORMAT_2_KEYS}, arrays, model.agent,
+    back = restore_run(state, meta, arrays, model.algorithm, model._generators())
+    old = restore_run(state, {k: v for k, v in meta.items() if k in FORMAT_2_KEYS}, arrays, model.algorithm,
                       model._generators())
     assert old.refreshed == 0 and old.skipped_bursts == 0 and old.step == 73  # a format-2 checkpoint loads
     for f in dataclasses.fields(RunState):
@@ -37,9 +37,9 @@ def test_every_saved_field_round_trips_and_transient_ones_are_rebuilt(tiny, tmp_
 
 
 def test_a_resumed_model_continues_from_the_saved_counters(tiny, tmp_path):
-    model = LCSAC(tiny(steps=300, checkpoint_every=100))
+    model = Trainer(tiny(steps=300, checkpoint_every=100))
     model.learn(out=tmp_path / "run", progress=False)
-    resumed = LCSAC.load(tmp_path / "run", resume=True, steps=400)
+    resumed = Trainer.load(tmp_path / "run", resume=True, steps=400)
     assert resumed.step == 300 and resumed.run.seeded and resumed.run.needs_reset
     assert resumed.eval_history == model.eval_history
     assert resumed.run.next_checkpoint == model.run.next_checkpoint

@@ -1,9 +1,11 @@
 import numpy as np
 import pytest
 import torch
+from conftest import RefSAC as SAC
 
-from lcsac import LCSAC
-from lcsac.algorithms.networks import SAC, Batch, TwinCritic
+from lcsac import Trainer
+from lcsac.algorithms.losses import Batch
+from lcsac.algorithms.networks import TwinCritic
 
 
 def make_sac(context_dim=3, **kw) -> SAC:
@@ -35,9 +37,9 @@ def test_termination_stops_bootstrapping_and_truncation_does_not():
 
 
 def test_time_limit_truncation_is_stored_as_not_terminal(tiny):
-    model = LCSAC(tiny(steps=120, algo="sac", eval_every=10_000))
+    model = Trainer(tiny(steps=120, algo="sac", eval_every=10_000))
     model.learn()
-    dc_free = model.agent.rl_buffer
+    dc_free = model.algorithm.rl_buffer
     assert dc_free.terminated[:120].sum() == 0  # PointGoal only truncates (at t = 50, 100)
 
 
@@ -71,29 +73,29 @@ def test_autotune_alpha_moves_alpha_and_fixed_alpha_does_not():
 
 
 def test_plain_sac_builds_no_encoder(tiny):
-    model = LCSAC(tiny(algo="sac"))
-    assert model.agent.encoder is None and model.agent.context_buffer is None
-    assert model.agent.context_dim == 0 and model.agent.rl_buffer.context.shape[1] == 0
-    assert set(model.agent.state_dict()) == {"sac", "q_optimizer", "pi_optimizer"}
-    first = model.agent.sac.actor.trunk[0]
+    model = Trainer(tiny(algo="sac"))
+    assert model.algorithm.encoder is None and model.algorithm.context_buffer is None
+    assert model.algorithm.context_dim == 0 and model.algorithm.rl_buffer.context.shape[1] == 0
+    assert set(model.algorithm.state_dict()) == {"sac", "q_optimizer", "pi_optimizer"}
+    first = model.algorithm.sac.actor.trunk[0]
     assert first.in_features == 2  # the observation only
 
 
 def test_a_burst_of_updates_equals_the_same_updates_one_by_one(tiny):
     """update_rl(n) draws and gathers all n mini-batches at once, in the order n single updates draw them."""
-    models = [LCSAC(tiny(algo="sac", steps=300, update_start=10_000, eval_every=10_000)) for _ in range(2)]
+    models = [Trainer(tiny(algo="sac", steps=300, update_start=10_000, eval_every=10_000)) for _ in range(2)]
     for model in models:
         model.learn()  # the same seed fills the same buffers
     torch.manual_seed(3)
-    burst = models[0].agent.update_rl(4)
+    burst = models[0].algorithm.update_rl(4)
     torch.manual_seed(3)
-    single = [models[1].agent.update_rl(1)[0] for _ in range(4)]
+    single = [models[1].algorithm.update_rl(1)[0] for _ in range(4)]
     for mine, ref in zip(burst, single, strict=True):
         torch.testing.assert_close(mine, ref, atol=1e-6, rtol=0)
-    for p, q in zip(models[0].agent.sac.state_dict().values(), models[1].agent.sac.state_dict().values(),
+    for p, q in zip(models[0].algorithm.sac.state_dict().values(), models[1].algorithm.sac.state_dict().values(),
                     strict=True):
         torch.testing.assert_close(p, q, atol=1e-6, rtol=0)
-    assert models[0].agent.rng.integers(10**9) == models[1].agent.rng.integers(10**9)
+    assert models[0].algorithm.rng.integers(10**9) == models[1].algorithm.rng.integers(10**9)
 
 
 def test_critic_layer_norm_on_one_layer_normalises_that_layer_only():

@@ -9,7 +9,7 @@ import test_targets  # its run(): a hand-made <env>/<variant>/seed<k>/eval.csv
 import torch
 
 from lcsac.cli import main
-from lcsac.training.trainer import LCSAC
+from lcsac.training.trainer import Trainer
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -93,7 +93,7 @@ def test_critic_error_reads_each_stretch_of_the_runs_and_sets_it_against_the_ora
 def test_td_errors_average_to_the_critic_loss_and_its_rows_cover_the_sample(tmp_path: Path, capsys):
     run = train(tmp_path / "lcsac", "lcsac/PointGoal-v0", algo="lcsac", steps=200, update_start=100)
     module = script("td_errors")
-    agent = LCSAC.load(run, resume=True).agent
+    agent = Trainer.load(run, resume=True).algorithm
     b = agent.rl_buffer.batch(np.arange(64))
     torch.manual_seed(0)  # the same a' ~ π(·|s', c') for both
     per_transition = module.td_errors(agent, b, b.next_context)

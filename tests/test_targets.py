@@ -7,8 +7,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from lcsac.experiments import suite_targets as targets
 from lcsac.cli import main
+from lcsac.experiments import suite_targets as targets
 
 
 def run(root: Path, env: str, variant: str, seed: int, returns: list[float], saturated: list | None = None,

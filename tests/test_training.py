@@ -3,7 +3,7 @@ import csv
 import numpy as np
 import torch
 
-from lcsac import LCSAC
+from lcsac import Trainer
 
 
 def eval_rows(path):
@@ -14,7 +14,7 @@ def eval_rows(path):
 def test_same_seed_gives_the_same_run_and_another_seed_does_not(tiny, tmp_path):
     cfg = tiny(steps=700, eval_every=350)
     for name, seed in (("a", 0), ("b", 0), ("c", 1)):
-        LCSAC(cfg.replace(seed=seed)).learn(out=tmp_path / name)
+        Trainer(cfg.replace(seed=seed)).learn(out=tmp_path / name)
     a, b, c = (eval_rows(tmp_path / n / "eval.csv") for n in "abc")
     assert len(a) == 3 and a == b
     assert a != c
@@ -27,7 +27,7 @@ def test_same_seed_gives_the_same_run_and_another_seed_does_not(tiny, tmp_path):
 
 
 def test_a_short_run_improves_on_the_untrained_policy(tiny):
-    model = LCSAC(tiny(steps=3000, update_start=500, context_update_every=500, context_updates_per_step=0.2,
+    model = Trainer(tiny(steps=3000, update_start=500, context_update_every=500, context_updates_per_step=0.2,
                        eval_every=3000, eval_episodes=20, hidden_sizes=[64, 64], lr=1e-3))
     rows = model.learn()
     first, last = rows[0]["return_mean"], rows[-1]["return_mean"]
@@ -37,7 +37,7 @@ def test_a_short_run_improves_on_the_untrained_policy(tiny):
 
 
 def test_run_directory_contents(tiny, tmp_path):
-    LCSAC(tiny(steps=400, context_type="probabilistic", beta_kl=0.1, encoder_objective="infonce")).learn(
+    Trainer(tiny(steps=400, context_type="probabilistic", beta_kl=0.1, encoder_objective="infonce")).learn(
         out=tmp_path / "run")
     run = tmp_path / "run"
     assert (run / "config.yaml").exists() and (run / "checkpoint" / "agent.pt").exists()
@@ -56,17 +56,17 @@ def test_run_directory_contents(tiny, tmp_path):
 
 
 def test_freeze_encoder_never_changes_the_encoder(tiny):
-    model = LCSAC(tiny(steps=500, freeze_encoder=True))
-    before = {k: v.clone() for k, v in model.agent.encoder.state_dict().items()}
+    model = Trainer(tiny(steps=500, freeze_encoder=True))
+    before = {k: v.clone() for k, v in model.algorithm.encoder.state_dict().items()}
     model.learn()
-    for k, v in model.agent.encoder.state_dict().items():
+    for k, v in model.algorithm.encoder.state_dict().items():
         assert torch.equal(v, before[k])
 
 
 def test_a_dead_context_shows_in_train_csv_and_is_warned_about_once(tiny, tmp_path, capsys):
-    model = LCSAC(tiny(steps=600))
+    model = Trainer(tiny(steps=600))
     with torch.no_grad():
-        model.agent.encoder.mu.bias += 50.0  # tanh at +1 everywhere: no gradient brings it back
+        model.algorithm.encoder.mu.bias += 50.0  # tanh at +1 everywhere: no gradient brings it back
     model.learn(out=tmp_path / "run")
     err = capsys.readouterr().err
     assert err.count("the context looks dead") == 1
@@ -74,7 +74,7 @@ def test_a_dead_context_shows_in_train_csv_and_is_warned_about_once(tiny, tmp_pa
         rows = [r for r in csv.DictReader(f) if r["saturated"]]
     assert rows and all(float(r["saturated"]) > 0.99 and float(r["context_std"]) < 1e-3 for r in rows)
 
-    healthy = LCSAC(tiny(steps=600, seed=1))
+    healthy = Trainer(tiny(steps=600, seed=1))
     healthy.learn(out=tmp_path / "healthy")
     assert "the context looks dead" not in capsys.readouterr().err
     with (tmp_path / "healthy" / "train.csv").open() as f:

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 import torch
 
-from lcsac import LCSAC
+from lcsac import Trainer
 from lcsac.cli import main
 from lcsac.evaluation.evaluate import evaluate, make_eval_env
 from lcsac.evaluation.export import export_policy
@@ -16,7 +16,7 @@ from lcsac.evaluation.policy import PolicyUsageError
 
 
 def trained(tiny, algo, **fields):
-    model = LCSAC(tiny(algo=algo, steps=400, update_start=150, segment_batch_size=2, eval_every=10_000, **fields))
+    model = Trainer(tiny(algo=algo, steps=400, update_start=150, segment_batch_size=2, eval_every=10_000, **fields))
     model.learn()
     return model
 
@@ -44,16 +44,16 @@ def policy_actions(model, episodes, seed_env=None):
 def test_the_step_by_step_policy_acts_as_evaluate_does(tiny, algo, mode):
     model = trained(tiny, algo, context_mode=mode)
     recorded = []
-    act = model.agent.act
+    act = model.algorithm.act
 
     def recording(obs, context, deterministic=False):
         a = act(obs, context, deterministic)
         recorded.append(a)
         return a
 
-    model.agent.act = recording
-    evaluate(model.agent, make_eval_env(model.config), episodes=3)
-    model.agent.act = act
+    model.algorithm.act = recording
+    evaluate(model.algorithm, make_eval_env(model.config), episodes=3)
+    model.algorithm.act = act
     ours = policy_actions(model, 3)
     assert len(ours) == 150
     np.testing.assert_array_equal(ours, np.array(recorded))
@@ -80,7 +80,7 @@ def test_misuse_is_refused_with_a_message(tiny):
 
 
 def test_rollout_picture_has_one_trajectory_per_episode(tiny, tmp_path, capsys):
-    model = LCSAC(tiny(steps=300, update_start=150, eval_every=10_000))
+    model = Trainer(tiny(steps=300, update_start=150, eval_every=10_000))
     model.learn(out=tmp_path / "run")
     from lcsac.evaluation import rollout
 
@@ -98,7 +98,7 @@ def test_rollout_picture_has_one_trajectory_per_episode(tiny, tmp_path, capsys):
 
 def test_mujoco_rollout_writes_a_video_with_one_frame_per_step(tiny, tmp_path, capsys):
     run = tmp_path / "hc"
-    LCSAC(tiny(algo="sac", env="HalfCheetah-v5", steps=30, update_start=1000, max_episode_steps=10,
+    Trainer(tiny(algo="sac", env="HalfCheetah-v5", steps=30, update_start=1000, max_episode_steps=10,
                eval_every=10_000, eval_episodes=1)).learn(out=run)
     code = main(["rollout", str(run), "--episodes", "2"])
     captured = capsys.readouterr()
@@ -138,7 +138,7 @@ print(json.dumps(actions))
                                         ("sac", "window")])
 def test_the_export_runs_without_lcsac_and_gives_the_same_actions(tiny, tmp_path, algo, mode):
     model = trained(tiny, algo, context_mode=mode)
-    export_policy(model.agent, tmp_path / "policy.pt2")
+    export_policy(model.algorithm, tmp_path / "policy.pt2")
     env, policy, steps, expected = make_eval_env(model.config), model.policy(), [], []
     for _ in range(2):
         obs, _ = env.reset()
@@ -172,7 +172,7 @@ def test_without_a_gl_backend_rollout_says_so_in_one_line(tiny, tmp_path, capsys
     import mujoco
 
     run = tmp_path / "hc"
-    LCSAC(tiny(algo="sac", env="HalfCheetah-v5", steps=20, update_start=1000, max_episode_steps=10,
+    Trainer(tiny(algo="sac", env="HalfCheetah-v5", steps=20, update_start=1000, max_episode_steps=10,
                eval_every=10_000, eval_episodes=1)).learn(out=run)
 
     def no_gl(*args, **kwargs):
@@ -236,8 +236,8 @@ def test_a_policy_that_ignores_its_context_loses_exactly_nothing(tiny):
     """Both passes replay the same episodes (the dynamics redrawn within them too), so the loss is paired."""
     from lcsac.evaluation.evaluate import context_use, make_eval_env
 
-    model = LCSAC(tiny(algo="lcsac", env="lcsac/PointDynamics-v0?every=7"))
-    agent, env = model.agent, make_eval_env(model.config)
+    model = Trainer(tiny(algo="lcsac", env="lcsac/PointDynamics-v0?every=7"))
+    agent, env = model.algorithm, make_eval_env(model.config)
     blind = type("Blind", (), {"history": agent.history,
                                "act": lambda self, obs, context, deterministic: agent.act(obs, 0 * context, True)})()
     result = context_use(blind, env, episodes=4, reset_seed=5)
@@ -248,7 +248,7 @@ def test_a_policy_that_ignores_its_context_loses_exactly_nothing(tiny):
 
 def test_eval_swap_contexts_through_the_cli(tiny, tmp_path, capsys):
     for algo, out in (("lcsac", "run"), ("sac", "sac")):
-        LCSAC(tiny(algo=algo, steps=400, update_start=150, eval_every=10_000)).learn(tmp_path / out, progress=False)
+        Trainer(tiny(algo=algo, steps=400, update_start=150, eval_every=10_000)).learn(tmp_path / out, progress=False)
     assert main(["eval", str(tmp_path / "run"), "--episodes", "3", "--swap-contexts"]) == 0
     row = json.loads(capsys.readouterr().out)
     assert main(["eval", str(tmp_path / "run"), "--episodes", "3"]) == 0

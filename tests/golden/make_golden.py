@@ -13,8 +13,8 @@ from pathlib import Path
 import numpy as np
 import torch
 import yaml
-
 from lcsac.agent import Agent
+
 from lcsac.config import Config
 from lcsac.envs import make
 

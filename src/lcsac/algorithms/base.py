@@ -105,8 +105,8 @@ class Algorithm(ABC):
         """Counters of its own schedule (JSON), saved in a checkpoint's meta.json."""
         return {}
 
-    def load_extra_state(self, state: dict) -> None:
-        pass
+    def load_extra_state(self, state: dict) -> None:  # noqa: B027 (most algorithms have no counters)
+        """Put back what `extra_state` saved."""
 
     def state_dict(self) -> dict:
         return {name: part.state_dict() for name, part in self.modules().items()}

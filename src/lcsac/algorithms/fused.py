@@ -24,11 +24,19 @@ import warnings
 import torch
 from torch import Tensor
 
-from lcsac.ops.kernels import adam_step, is_plain_adam, layer_norm, layer_norm_backward, relu_backward
-from lcsac.ops.fast_linear import weight_grad
 from lcsac.algorithms import losses
 from lcsac.algorithms.losses import Batch, Optimizers
-from lcsac.algorithms.networks import LOG_STD_MAX, LOG_STD_MIN, Actor, EnsembleLayerNorm, EnsembleLinear, SACNetworks, TwinCritic
+from lcsac.algorithms.networks import (
+    LOG_STD_MAX,
+    LOG_STD_MIN,
+    Actor,
+    EnsembleLayerNorm,
+    EnsembleLinear,
+    SACNetworks,
+    TwinCritic,
+)
+from lcsac.ops.fast_linear import weight_grad
+from lcsac.ops.kernels import adam_step, is_plain_adam, layer_norm, layer_norm_backward, relu_backward
 
 
 class FusedUpdate:

@@ -12,16 +12,16 @@ import shutil
 import sys
 from pathlib import Path
 
-from lcsac.experiments import grid_state
-from lcsac.training import lock
-from lcsac.training import run_dir as run_files
-from lcsac.experiments.sb3 import make_trainer
-from lcsac.training.checkpoint import CheckpointError
+from lcsac.cli.trained import eval_command, export_command, load_for_eval, rollout_command
 from lcsac.config import SB3_ALGOS, Config, ConfigError
 from lcsac.config.help import describe_fields
 from lcsac.envs import EnvError, describe
-from lcsac.training.trainer import LCSAC, TrainingError
-from lcsac.cli.trained import eval_command, export_command, load_for_eval, rollout_command
+from lcsac.experiments import grid_state
+from lcsac.experiments.sb3 import make_trainer
+from lcsac.training import lock
+from lcsac.training import run_dir as run_files
+from lcsac.training.checkpoint import CheckpointError
+from lcsac.training.trainer import Trainer, TrainingError
 
 
 class _Parser(argparse.ArgumentParser):
@@ -173,7 +173,7 @@ def _train_locked(args: argparse.Namespace, config: Config | None) -> int:
         changes = dict(Config.parse_assignment(text) for text in args.set)
         if args.steps is not None:
             changes["steps"] = Config.parse_assignment(f"steps={args.steps}")[1]
-        model = LCSAC.load(args.resume, device=args.device, resume=True, **changes)
+        model = Trainer.load(args.resume, device=args.device, resume=True, **changes)
         out = args.resume
     else:
         model = make_trainer(config)
@@ -207,7 +207,7 @@ def _prepare_out(out: Path, force: bool, checkpoint_bytes: int) -> None:
     free = shutil.disk_usage(out).free
     if free < 2 * checkpoint_bytes:  # the new checkpoint is written before the old one goes
         raise ConfigError(f"--out {out}: {free / 2**20:.0f} MiB free, checkpoints need about "
-                          f"{2 * checkpoint_bytes / 2**20:.0f} MiB (or --set save_buffers=false)")
+                          f"{2 * checkpoint_bytes / 2**20:.0f} MiB")
     if force:  # the caller holds out's lock: no live process is writing here
         for name in run_files.RUN_FILES:
             path = out / name
@@ -218,26 +218,27 @@ def _probe(args: argparse.Namespace) -> int:
     import torch
 
     from lcsac.context.encoder import ContextEncoder
-    from lcsac.evaluation.evaluate import ContextSamples
     from lcsac.context.probe import context_spread, plot_contexts
+    from lcsac.evaluation.evaluate import ContextSamples
 
     if args.episodes < 2:
         raise ConfigError(f"--episodes={args.episodes}: the probe needs >= 2 (it fits on half, scores on half)")
     model = load_for_eval(args)
-    env_id, cfg, agent = args.env or model.config.env, model.config, model.agent
-    if agent.acting_encoder is None and not args.floor:
+    env_id, cfg, algorithm = args.env or model.config.env, model.config, model.algorithm
+    probed = algorithm.history(training=False).probed
+    if not probed and not args.floor:
         raise ConfigError(f"{args.run_dir}: algo={cfg.algo} has no context to probe (--floor still gives "
                           "a random encoder's probe on its episodes)")
     samples = ContextSamples()
     if args.floor:  # a frozen random encoder of the run's encoder shape, fixed by the run's seed
         torch.manual_seed(cfg.seed + 7)
-        samples.floor = ContextEncoder(agent.obs_dim + agent.act_dim + 1, cfg.context_dim, cfg.encoder_hidden,
-                                       squash=cfg.squash == "tanh").to(agent.device)
+        samples.floor = ContextEncoder(algorithm.obs_dim + algorithm.act_dim + 1, cfg.context_dim,
+                                       cfg.encoder_hidden, squash=cfg.squash == "tanh").to(algorithm.device)
     result = model.evaluate(args.episodes, samples)
     if not samples.tasks:
         raise ConfigError(f"{env_id}: reports no info['hidden_task'], so there is nothing to probe")
     floor = {"probe_floor": samples.floor_r2()} if args.floor else {}
-    if agent.acting_encoder is None:
+    if not probed:
         _report_probe(args.run_dir, {"step": model.step, "episodes": args.episodes, **result, **floor})
         return 0
     contexts, tasks, _ = samples.arrays()
@@ -246,7 +247,7 @@ def _probe(args: argparse.Namespace) -> int:
     from lcsac import figures
 
     figures.save(plot_contexts(contexts, tasks, title), out)
-    spread = context_spread(contexts, squashed=agent.acting_encoder.squash)
+    spread = context_spread(contexts, squashed=cfg.squash == "tanh")
     _report_probe(args.run_dir, {"step": model.step, "episodes": args.episodes, **result, **floor, **spread,
                                  "figure": str(out.with_suffix(".png"))})
     return 0

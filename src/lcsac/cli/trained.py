@@ -10,14 +10,14 @@ import sys
 import numpy as np
 
 from lcsac.config import ConfigError
-from lcsac.training.trainer import LCSAC
+from lcsac.training.trainer import Trainer
 
 
-def load_for_eval(args: argparse.Namespace) -> LCSAC:
+def load_for_eval(args: argparse.Namespace) -> Trainer:
     """The run's model, its evaluation environment replaced by `--env` where one is given."""
     from lcsac.evaluation.evaluate import make_eval_env
 
-    model = LCSAC.load(args.run_dir, device=args.device)
+    model = Trainer.load(args.run_dir, device=args.device)
     if model.step < model.config.steps:  # a run stopped early, still going, or a stray copy: say so
         print(f"lcsac: {args.run_dir} stopped at step {model.step} of {model.config.steps}: this is its last "
               f"checkpoint, not a finished run", file=sys.stderr)
@@ -42,7 +42,7 @@ def eval_command(args: argparse.Namespace) -> int:
     model = load_for_eval(args)
     episodes = args.episodes or model.config.eval_episodes
     if args.swap_contexts:
-        result = context_use(model.agent, model.eval_env, episodes, eval_reset_seed(model.config))
+        result = context_use(model.algorithm, model.eval_env, episodes, eval_reset_seed(model.config))
     else:
         result = model.evaluate(episodes)
     print(json.dumps(result))
@@ -86,8 +86,8 @@ def rollout_command(args: argparse.Namespace) -> int:
 def export_command(args: argparse.Namespace) -> int:
     from lcsac.evaluation.export import export_policy
 
-    model = LCSAC.load(args.run_dir, device="cpu")
-    meta = export_policy(model.agent, args.out)
+    model = Trainer.load(args.run_dir, device="cpu")
+    meta = export_policy(model.algorithm, args.out)
     print(json.dumps({"out": str(args.out), **{k: meta[k] for k in ("algo", "obs_dim", "act_dim", "state_shape")}}))
     return 0
 

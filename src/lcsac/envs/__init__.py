@@ -252,16 +252,6 @@ def make(env_id: str, max_episode_steps: int = 0, **options) -> gym.Env:
     return env
 
 
-def make_for_run(env_id: str, max_episode_steps: int = 0, history_length: int = 0) -> gym.Env:
-    """`make`, then the run's observation wrapper: the last `history_length` transitions appended."""
-    env = make(env_id, max_episode_steps)
-    if history_length:
-        from lcsac.envs.wrappers import TransitionHistory
-
-        env = TransitionHistory(env, history_length)
-    return env
-
-
 def describe() -> str:
     """Every family with its examples and options, for `lcsac envs`."""
     lines = ["Environment ids: FAMILY/NAME?key=value&key=value, or any registered Gymnasium id.", ""]
@@ -274,4 +264,4 @@ def describe() -> str:
 
 
 __all__ = ["FAMILIES", "POINT_DYNAMICS_ID", "POINT_GOAL_ID", "EnvError", "PointDynamicsEnv", "PointGoalEnv",
-            "describe", "make", "make_for_run"]
+            "describe", "make"]

@@ -18,8 +18,8 @@ import numpy as np
 
 from lcsac.envs.point_dynamics import PointDynamicsEnv
 from lcsac.envs.point_goal import PointGoalEnv
-from lcsac.figures import pyplot
 from lcsac.evaluation.policy import Policy
+from lcsac.figures import pyplot
 
 
 class RenderingUnavailable(RuntimeError):

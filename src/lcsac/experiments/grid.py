@@ -40,10 +40,10 @@ from pathlib import Path
 
 import yaml
 
-from lcsac.training import lock
-from lcsac.training import run_dir as run_files
 from lcsac.config import Config, ConfigError
 from lcsac.experiments.grid_state import checkpoint_meta, config_mismatch, record_failure, shorter, state_of
+from lcsac.training import lock
+from lcsac.training import run_dir as run_files
 
 KEYS = {"name", "steps", "eval_every", "seeds", "base", "envs", "variants", "description"}
 
@@ -153,7 +153,7 @@ def run_one(run_dir: str, config: dict, threads: int) -> str:
 def _train_or_resume(path: Path, config: dict, threads: int) -> str:
     """`run_one`'s work, under the run's lock."""
     from lcsac.experiments.sb3 import make_trainer
-    from lcsac.training.trainer import LCSAC
+    from lcsac.training.trainer import Trainer
 
     meta = checkpoint_meta(path)
     state, config = state_of(meta), Config.from_dict({**config, "threads": threads})
@@ -165,7 +165,7 @@ def _train_or_resume(path: Path, config: dict, threads: int) -> str:
     if state == "complete" and not longer:
         return "skipped"
     (path / run_files.FAILED).unlink(missing_ok=True)  # a retry
-    model = make_trainer(config) if state == "new" else LCSAC.load(path, resume=True, threads=threads, **longer)
+    model = make_trainer(config) if state == "new" else Trainer.load(path, resume=True, threads=threads, **longer)
     try:
         model.learn(out=path, progress=False)
     except Exception as e:

@@ -12,10 +12,10 @@ from pathlib import Path
 
 import yaml
 
-from lcsac.training import lock
-from lcsac.training import run_dir as run_files
 from lcsac.config import Config
 from lcsac.experiments.plotting import read_eval
+from lcsac.training import lock
+from lcsac.training import run_dir as run_files
 
 
 def checkpoint_meta(run_dir: Path) -> dict | None:

@@ -15,8 +15,8 @@ from pathlib import Path
 
 import numpy as np
 
-from lcsac.training import run_dir as run_files
 from lcsac.figures import pyplot
+from lcsac.training import run_dir as run_files
 
 METRICS = {"return": "return_mean", "success": "success_mean"}
 

@@ -16,11 +16,10 @@ import numpy as np
 import torch
 
 from lcsac import envs
-from lcsac.training import checkpoint
-from lcsac.training import lock
-from lcsac.training import run_dir as run_files
 from lcsac.config import SB3_ALGOS, Config, ConfigError
 from lcsac.evaluation.evaluate import evaluate, make_eval_env
+from lcsac.training import checkpoint, lock
+from lcsac.training import run_dir as run_files
 from lcsac.training.logger import RunLogger
 
 
@@ -47,12 +46,12 @@ def _sb3_class(algo: str):
 
 
 def make_trainer(config: Config):
-    """The trainer for `config.algo`: `LCSAC` for lcsac and sac, a `Baseline` for sb3-*."""
+    """The trainer for `config.algo`: a `Trainer` for lcsac's own algorithms, a `Baseline` for sb3-*."""
     if config.algo in SB3_ALGOS:
         return Baseline(config)
-    from lcsac.training.trainer import LCSAC
+    from lcsac.training.trainer import Trainer
 
-    return LCSAC(config)
+    return Trainer(config)
 
 
 class Baseline:
@@ -62,7 +61,7 @@ class Baseline:
         self.config = cfg = config
         cls = _sb3_class(cfg.algo)
         torch.set_num_threads(cfg.threads or 1)
-        self.env = envs.make_for_run(cfg.env, cfg.max_episode_steps, cfg.history_length)
+        self.env = envs.make(cfg.env, cfg.max_episode_steps)
         self.eval_env = make_eval_env(cfg)
         self.model = cls("MlpPolicy", self.env, seed=cfg.seed, device=cfg.device, verbose=0)
         self.step = 0

@@ -21,9 +21,9 @@ from pathlib import Path
 
 import numpy as np
 
-from lcsac.training import run_dir as run_files
-from lcsac.figures import pyplot, save
 from lcsac.experiments.plotting import METRICS, read_eval, run_dirs
+from lcsac.figures import pyplot, save
+from lcsac.training import run_dir as run_files
 
 SAC, ORACLE, RSAC = "SAC", "oracle", "rsac"
 SAC_LN, ORACLE_LN = "SAC-ln", "oracle-ln"  # the references with LC-SAC's LayerNorm critic (the file says where)

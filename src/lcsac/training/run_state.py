@@ -16,9 +16,9 @@ import numpy as np
 import torch
 from torch import Tensor
 
-from lcsac.training import checkpoint
 from lcsac.algorithms.base import Algorithm
 from lcsac.config import Config
+from lcsac.training import checkpoint
 
 _TRANSIENT = {"saved": False}  # rebuilt on resume: a resumed run starts a new episode
 

@@ -24,15 +24,13 @@ import numpy as np
 import torch
 from tqdm import tqdm
 
-from lcsac import envs
-from lcsac.training import checkpoint
-from lcsac.training import lock
-from lcsac.training import run_dir as run_files
-from lcsac import algorithms
+from lcsac import algorithms, envs
 from lcsac.config import SB3_ALGOS, Config, ConfigError
 from lcsac.evaluation.evaluate import ContextSamples, evaluate, make_eval_env
-from lcsac.training.logger import RunLogger
 from lcsac.evaluation.policy import Policy
+from lcsac.training import checkpoint, lock
+from lcsac.training import run_dir as run_files
+from lcsac.training.logger import RunLogger
 from lcsac.training.run_state import RunState, restore_run, save_run
 
 RESUMABLE_CHANGES = ("steps", "device", "threads")  # config fields a resume may change
