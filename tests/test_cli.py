@@ -9,7 +9,7 @@ from lcsac.config import Config
 
 TINY_SET = ["--set", "hidden_sizes=[16, 16]", "--set", "encoder_hidden=8", "--set", "update_start=100",
             "--set", "context_update_every=100", "--set", "eval_episodes=2", "--set", "batch_size=16",
-            "--set", "context_batch_size=8", "--set", "buffer_size=1000",
+            "--set", "buffer_size=1000",
             "--set", "context_warmup_updates=10"]
 
 
@@ -86,9 +86,9 @@ def test_preset_paper_comes_before_the_config_file_and_set(tmp_path):
 
     (tmp_path / "c.yaml").write_text("window: 7\n")
     args = build_parser().parse_args(["train", "--preset", "paper", "--config", str(tmp_path / "c.yaml"),
-                                      "--set", "horizon=3"])
+                                     "--set", "encoder_lr=3e-3"])
     config = config_from_args(args)
-    assert (config.preset, config.context_squash, config.window, config.horizon) == ("paper", "none", 7, 3)
+    assert (config.preset, config.context_squash, config.window, config.encoder_lr) == ("paper", "none", 7, 3e-3)
     assert main(["train", "--preset", "fancy"]) == 2
 
 

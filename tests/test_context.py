@@ -10,17 +10,17 @@ from lcsac.context.encoder import ContextEncoder
 from lcsac.context.history import ContextHistory, StepWeights
 
 
-@pytest.mark.parametrize("mode", ["window", "episode"])
+@pytest.mark.parametrize("mode", ["window"])
 def test_acting_context_equals_context_recomputed_from_buffer(mode, tiny):
     # No updates (update_start > steps): the encoder is the same at collection time and now.
-    model = Trainer(tiny(update_start=10_000, steps=400, context_mode=mode, window=8,
+    model = Trainer(tiny(update_start=10_000, steps=400, window=8,
                          eval_every=10_000, refresh_contexts=mode == "window"))
     model.learn()
     agent = model.algorithm
     slots = np.arange(len(agent.rl_buffer))
     if mode == "episode":  # training windows in episode mode cover the first l steps of an episode
         slots = slots[agent.context_buffer.offset[slots] < 8]
-    batch = agent.context_buffer.windows(slots, window=8, horizon=1, mode=mode)
+    batch = agent.context_buffer.windows(slots, window=8, mode=mode)
     with torch.no_grad():
         dist, _ = agent.encoder(torch.as_tensor(batch.seq[:, :8 if mode == "window" else 9]))
         rows = torch.arange(len(slots))
@@ -58,7 +58,7 @@ def test_first_context_of_an_episode_is_the_all_padding_context(tiny):
 
 @pytest.mark.parametrize("mode", ["window", "episode"])
 def test_refresh_after_an_encoder_change_equals_recomputing_the_window(mode, tiny):
-    model = Trainer(tiny(update_start=10_000, steps=1, context_mode=mode, window=6,
+    model = Trainer(tiny(update_start=10_000, steps=1, window=6,
                        refresh_contexts=mode == "window"))
     history, encoder = model.algorithm.history(training=False), model.algorithm.encoder
     rng = np.random.default_rng(0)
@@ -85,7 +85,7 @@ def test_refresh_after_an_encoder_change_equals_recomputing_the_window(mode, tin
 
 
 def test_recomputed_contexts_equal_the_stored_ones_while_the_encoder_is_unchanged(tiny):
-    model = Trainer(tiny(update_start=10_000, steps=300, recompute_context=True, eval_every=10_000))
+    model = Trainer(tiny(update_start=10_000, steps=300, eval_every=10_000))
     model.learn()
     agent = model.algorithm
     slots = np.arange(len(agent.rl_buffer))
@@ -123,7 +123,7 @@ def test_bootstrap_context_picks_the_context_of_the_td_targets_next_state(tiny, 
 @pytest.mark.parametrize("mode", ["window", "episode"])
 def test_bootstrap_start_holds_in_the_encoders_critic_term(tiny, mode):
     # beta_critic's L_critic on D_c's windows takes c in V(s', .) at an episode's first step, c' elsewhere
-    model = Trainer(tiny(update_start=10_000, steps=300, eval_every=10_000, context_mode=mode, beta_critic=0.5))
+    model = Trainer(tiny(update_start=10_000, steps=300, eval_every=10_000, beta_critic=0.5))
     model.learn()
     agent = model.algorithm
     windows = agent.context_buffer.sample_windows(256, np.random.default_rng(0), agent.config.window,

@@ -75,8 +75,8 @@ def test_only_keeps_the_runs_its_patterns_match(tmp_path, capsys):
 def tiny_grid(tmp_path: Path) -> Path:
     spec = {"name": "tiny", "steps": 300, "eval_every": 150, "seeds": 2, "envs": ["lcsac/PointGoal-v0"],
             "base": {"hidden_sizes": [16, 16], "encoder_hidden": 8, "update_start": 100, "batch_size": 16,
-                     "context_batch_size": 8, "buffer_size": 1000, "context_update_every": 100,
-                     "eval_episodes": 2, "log_every": 50, "checkpoint_every": 100},
+                     "buffer_size": 1000, "context_update_every": 100,
+                     "eval_episodes": 2, "checkpoint_every": 100},
             "variants": {"LC-SAC": {"algo": "lcsac"}, "SAC": {"algo": "sac"}}}
     path = tmp_path / "tiny.yaml"
     path.write_text(yaml.safe_dump(spec))

@@ -22,10 +22,10 @@ from lcsac.training.lock import LOCK_FILE, DirectoryLock, LockError
 CLI = [sys.executable, "-m", "lcsac.cli"]
 SMALL = ["--set", "hidden_sizes=[16,16]", "--set", "encoder_hidden=8", "--set", "update_start=200",
          "--set", "context_update_every=250", "--set", "eval_every=500", "--set", "eval_episodes=2",
-         "--set", "batch_size=16", "--set", "context_batch_size=8", "--set", "buffer_size=5000",
+         "--set", "batch_size=16", "--set", "buffer_size=5000",
          "--set", "threads=1", "--set", "context_warmup_updates=10"]
 GRID_BASE = {"hidden_sizes": [16, 16], "encoder_hidden": 8, "update_start": 200, "batch_size": 16,
-             "context_batch_size": 8, "buffer_size": 5000, "eval_episodes": 2, "context_warmup_updates": 10,
+             "buffer_size": 5000, "eval_episodes": 2, "context_warmup_updates": 10,
              "checkpoint_every": 250}
 
 

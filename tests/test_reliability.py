@@ -23,8 +23,8 @@ CLI = [sys.executable, "-m", "lcsac.cli"]
 # Episodes of PointGoal are 50 steps, so a checkpoint lands exactly every `checkpoint_every` steps.
 SMALL = ["--set", "hidden_sizes=[16,16]", "--set", "encoder_hidden=8", "--set", "update_start=200",
          "--set", "context_update_every=250", "--set", "eval_every=500", "--set", "eval_episodes=2",
-         "--set", "batch_size=16", "--set", "context_batch_size=8", "--set", "buffer_size=5000",
-         "--set", "log_every=100", "--set", "threads=1", "--set", "context_warmup_updates=10"]
+         "--set", "batch_size=16", "--set", "buffer_size=5000",
+         "--set", "threads=1", "--set", "context_warmup_updates=10"]
 
 
 def read_rows(path, drop=("wall_s", "steps_per_s")):

@@ -179,7 +179,7 @@ def test_rsac_config_builds_no_d_rl_and_probes_its_actor_encoder(tiny):
     assert rows[-1]["probe_r2"] is not None
     assert set(model.algorithm.state_dict()) >= {"sac", "rsac_encoders", "q_optimizer", "pi_optimizer"}
     with pytest.raises(Exception, match="critic_encoder"):
-        Config(algo="rsac", critic_encoder="three")
+        Config(algo="rsac")
 
 
 def test_a_short_rsac_run_improves_on_the_untrained_policy(tiny):

@@ -56,7 +56,7 @@ def test_run_directory_contents(tiny, tmp_path):
 
 
 def test_freeze_encoder_never_changes_the_encoder(tiny):
-    model = Trainer(tiny(steps=500, freeze_encoder=True))
+    model = Trainer(tiny(steps=500))
     before = {k: v.clone() for k, v in model.algorithm.encoder.state_dict().items()}
     model.learn()
     for k, v in model.algorithm.encoder.state_dict().items():

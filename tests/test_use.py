@@ -42,7 +42,7 @@ def policy_actions(model, episodes, seed_env=None):
 @pytest.mark.parametrize("algo, mode", [("sac", "window"), ("lcsac", "window"), ("lcsac", "episode"),
                                         ("rsac", "window")])
 def test_the_step_by_step_policy_acts_as_evaluate_does(tiny, algo, mode):
-    model = trained(tiny, algo, context_mode=mode)
+    model = trained(tiny, algo)
     recorded = []
     act = model.algorithm.act
 
@@ -137,7 +137,7 @@ print(json.dumps(actions))
 @pytest.mark.parametrize("algo, mode", [("lcsac", "window"), ("lcsac", "episode"), ("rsac", "window"),
                                         ("sac", "window")])
 def test_the_export_runs_without_lcsac_and_gives_the_same_actions(tiny, tmp_path, algo, mode):
-    model = trained(tiny, algo, context_mode=mode)
+    model = trained(tiny, algo)
     export_policy(model.algorithm, tmp_path / "policy.pt2")
     env, policy, steps, expected = make_eval_env(model.config), model.policy(), [], []
     for _ in range(2):

@@ -93,7 +93,7 @@ def config_mismatch(meta: dict | None, config: Config) -> str | None:
 
     if meta is None:
         return None
-    changes = config_changes(Config.from_dict(meta["config"], saved=True), config)
+    changes = config_changes(Config.from_dict(meta["config"]), config)
     if not changes:
         return None
     differ = "; ".join(f"{k}: run {v!r}, grid {x!r}" for k, (v, x) in changes.items())
