@@ -27,15 +27,13 @@ class RefSAC:
                  autotune_alpha, critic_layer_norm="none"):
         from lcsac.algorithms.losses import Optimizers
         from lcsac.algorithms.networks import SACNetworks
-        from lcsac.ops.kernels import adam
 
         if isinstance(critic_layer_norm, bool):
             critic_layer_norm = "all" if critic_layer_norm else "none"
         self.nets = SACNetworks(obs_dim, act_dim, context_dim, low, high, hidden_sizes=hidden_sizes, gamma=gamma,
                                 tau=tau, alpha=alpha, autotune_alpha=autotune_alpha,
                                 critic_layer_norm=critic_layer_norm)
-        self.optimizers = Optimizers(adam(self.nets.critic.parameters(), lr), adam(self.nets.actor.parameters(), lr),
-                                     adam([self.nets.log_alpha], lr) if autotune_alpha else None)
+        self.optimizers = Optimizers.adam(self.nets, lr)
 
     def __getattr__(self, name):
         if name == "nets":  # during deepcopy, before __init__'s attributes exist

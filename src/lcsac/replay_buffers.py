@@ -110,25 +110,14 @@ class ContextBuffer(_Ring):
         super().load_state_dict(state)
         self._next_offset = int(state["next_offset"])
 
-    def windows(self, slots: np.ndarray, window: int, horizon: int = 1, mode: str = "window"
-                ) -> WindowBatch:
-        """The segment around each sampled transition t (in ring slot `slots`).
-
-        window mode:  seq = e_{t-l} … e_{t+horizon-1}; anchor = l-1, so the encoder run over the first
-                      l positions from a zero state gives c_t (exactly what the agent acted with).
-        episode mode: seq = [0, e_0, e_1, …] from the start of t's episode (a zero start step, then the
-                      episode); anchor = t, so the output there has consumed e_0 … e_{t-1}.
-        """
-        n = len(slots)
+    def windows(self, slots: np.ndarray, window: int, horizon: int = 1) -> WindowBatch:
+        """The segment around each sampled transition t (in ring slot `slots`): seq = e_{t-l} … e_{t+horizon-1};
+        anchor = l-1, so the encoder run over the first l positions from a zero state gives c_t (exactly
+        what the agent acted with)."""
         step = self.global_step(slots)
         offset = self.offset[slots]
-        length = window + horizon
-        if mode == "window":
-            rel = np.arange(-window, horizon)[None, :]  # relative to t
-            anchor = np.full(n, window - 1)
-        else:
-            rel = np.arange(length)[None, :] - 1 - offset[:, None]  # position p holds e_{p-1}
-            anchor = offset.copy()
+        rel = np.arange(-window, horizon)[None, :]  # relative to t
+        anchor = np.full(len(slots), window - 1)
         target = step[:, None] + rel
         valid = (offset[:, None] + rel >= 0) & (target < self.total) & (target >= self.total - len(self))
         tslot = target % self.capacity
@@ -140,13 +129,9 @@ class ContextBuffer(_Ring):
                            rew=self.transition[slots, -1], next_obs=self.next_obs[slots],
                            terminated=self.terminated[slots])
 
-    def sample_windows(self, n: int, rng: np.random.Generator, window: int, horizon: int = 1,
-                       mode: str = "window") -> WindowBatch:
-        """Uniformly sampled transitions with their windows; in episode mode only steps t < l."""
-        slots = self.sample_slots(n, rng)
-        if mode == "episode":
-            slots = self._episode_start_slots(slots, rng, window)
-        return self.windows(slots, window, horizon, mode)
+    def sample_windows(self, n: int, rng: np.random.Generator, window: int, horizon: int = 1) -> WindowBatch:
+        """Uniformly sampled transitions with their windows."""
+        return self.windows(self.sample_slots(n, rng), window, horizon)
 
     def segments(self, slots: np.ndarray, length: int, burn_in: int) -> SegmentBatch:
         """The segment of `length` steps starting at each ring slot in `slots` (see `SegmentBatch`)."""
@@ -186,22 +171,6 @@ class ContextBuffer(_Ring):
         back = np.minimum(offset % length, step - (self.total - len(self)))
         return self.segments((step - back) % self.capacity, length, burn_in)
 
-    def _episode_start_slots(self, slots: np.ndarray, rng: np.random.Generator, window: int) -> np.ndarray:
-        """Move each draw into the first l steps of its episode (never past the draw itself); redraw
-        the few whose episode start has already left the FIFO."""
-        out = np.empty_like(slots)
-        todo = np.arange(len(slots))
-        for _ in range(100):
-            offset = self.offset[slots[todo]]
-            start = self.global_step(slots[todo]) - offset
-            shift = np.minimum(rng.integers(0, window, size=len(todo)), offset)
-            keep = start >= self.total - len(self)
-            out[todo[keep]] = (start[keep] + shift[keep]) % self.capacity
-            todo = todo[~keep]
-            if len(todo) == 0:
-                return out
-            slots[todo] = self.sample_slots(len(todo), rng)
-        raise RuntimeError("no episode start left in the buffer: is buffer_size shorter than an episode?")
 
 
 @dataclass

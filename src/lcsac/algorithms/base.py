@@ -23,7 +23,7 @@ import numpy as np
 import torch
 from torch import Tensor, nn
 
-from lcsac.algorithms.networks import Actor
+from lcsac.algorithms.networks import Actor, SACNetworks
 from lcsac.config import ALGORITHMS, Config
 from lcsac.context.history import Followers, History
 
@@ -124,6 +124,13 @@ class Algorithm(ABC):
                      if isinstance(m, nn.Module) for p in m.parameters())
         arrays = sum(a.nbytes for b in self.replay_buffers().values() for a in b.state_dict().values())
         return 3 * params + arrays
+
+    def sac_networks(self, context_dim: int, action_space: gym.spaces.Box) -> SACNetworks:
+        """SAC's networks on concat(s, c) for a context of `context_dim`, as the config sets them."""
+        cfg = self.config
+        return SACNetworks(self.obs_dim, self.act_dim, context_dim, action_space.low, action_space.high,
+                           hidden_sizes=cfg.hidden_sizes, gamma=cfg.gamma, tau=cfg.tau, alpha=cfg.alpha,
+                           autotune_alpha=cfg.autotune_alpha, critic_layer_norm=cfg.critic_norm).to(self.device)
 
     def tensor(self, x: np.ndarray) -> Tensor:
         return torch.as_tensor(x, device=self.device)

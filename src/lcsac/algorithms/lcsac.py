@@ -22,7 +22,7 @@ from lcsac.config import Config
 from lcsac.context import objectives
 from lcsac.context.encoder import ContextEncoder
 from lcsac.context.history import ContextHistory
-from lcsac.context.probe import spread_stats
+from lcsac.context.probe import spread_columns, spread_stats
 from lcsac.context.refresh import refresh_contexts
 from lcsac.ops.kernels import adam, adam_step
 from lcsac.replay_buffers import ContextBuffer
@@ -146,7 +146,7 @@ class LatentContextSAC(SoftActorCritic):
         return [*losses.STATS, *self.objective.columns, *(["loss_kl"] if cfg.beta_kl > 0 else []),
                 *(["loss_presquash"] if self.encoder.squash else []),
                 *(["loss_critic_encoder"] if cfg.beta_critic > 0 else []),
-                *(["context_std", "saturated"] if self.encoder.squash else ["context_std"])]
+                *spread_columns(self.encoder.squash)]
 
     # ------------------------------------------------------------------ checkpoints
     def modules(self) -> dict[str, nn.Module | object]:

@@ -15,6 +15,7 @@ import torch
 from torch import Tensor
 
 from lcsac.algorithms.networks import SACNetworks
+from lcsac.ops.kernels import adam
 
 STATS = ("loss_q", "loss_pi", "alpha", "q_mean", "entropy")  # what `update` returns, in order
 
@@ -41,6 +42,12 @@ class Optimizers:
     q: torch.optim.Optimizer
     pi: torch.optim.Optimizer
     alpha: torch.optim.Optimizer | None = None
+
+    @classmethod
+    def adam(cls, nets: SACNetworks, lr: float, critic: list[Tensor] = (), actor: list[Tensor] = ()) -> Optimizers:
+        """Adam for J_Q over the critics and `critic`, for J_π over the actor and `actor`, for α if it is tuned."""
+        return cls(adam([*nets.critic.parameters(), *critic], lr), adam([*nets.actor.parameters(), *actor], lr),
+                   adam([nets.log_alpha], lr) if nets.autotune else None)
 
 
 class Contexts(Protocol):

@@ -23,12 +23,11 @@ from torch import Tensor, nn
 from lcsac.algorithms import losses
 from lcsac.algorithms.base import Algorithm, register
 from lcsac.algorithms.losses import Batch, Optimizers
-from lcsac.algorithms.networks import SACNetworks
 from lcsac.config import Config
 from lcsac.context.encoder import ContextEncoder
 from lcsac.context.history import ContextHistory
-from lcsac.context.probe import spread_stats
-from lcsac.ops.kernels import adam, lerp_
+from lcsac.context.probe import spread_columns, spread_stats
+from lcsac.ops.kernels import lerp_
 from lcsac.replay_buffers import ContextBuffer, SegmentBatch
 
 
@@ -84,9 +83,7 @@ class RecurrentSAC(Algorithm):
     def __init__(self, config: Config, observation_space: gym.spaces.Box, action_space: gym.spaces.Box) -> None:
         super().__init__(config, observation_space, action_space)
         cfg = config
-        self.nets = SACNetworks(self.obs_dim, self.act_dim, cfg.context_dim, action_space.low, action_space.high,
-                                hidden_sizes=cfg.hidden_sizes, gamma=cfg.gamma, tau=cfg.tau, alpha=cfg.alpha,
-                                autotune_alpha=cfg.autotune_alpha, critic_layer_norm=cfg.critic_norm).to(self.device)
+        self.nets = self.sac_networks(cfg.context_dim, action_space)
         self.actor = self.nets.actor
 
         def encoder() -> ContextEncoder:
@@ -97,9 +94,8 @@ class RecurrentSAC(Algorithm):
         self.encoders = nn.ModuleDict({"actor": encoder(), "critic": critic,
                                        "critic_target": copy.deepcopy(critic).requires_grad_(False)}).to(self.device)
         self.actor_parameters = [*self.nets.actor.parameters(), *self.encoders["actor"].parameters()]
-        self.optimizers = Optimizers(adam([*self.nets.critic.parameters(), *critic.parameters()], cfg.lr),
-                                     adam(self.actor_parameters, cfg.lr),
-                                     adam([self.nets.log_alpha], cfg.lr) if cfg.autotune_alpha else None)
+        self.optimizers = Optimizers.adam(self.nets, cfg.lr, critic=list(critic.parameters()),
+                                          actor=list(self.encoders["actor"].parameters()))
         self.context_buffer = ContextBuffer(cfg.buffer_size, self.obs_dim, self.act_dim)
 
     def new_history(self, training: bool) -> ContextHistory:
@@ -133,7 +129,7 @@ class RecurrentSAC(Algorithm):
 
     @property
     def stat_columns(self) -> list[str]:
-        return [*losses.STATS, *(["context_std", "saturated"] if self.encoders["actor"].squash else ["context_std"])]
+        return [*losses.STATS, *spread_columns(self.encoders["actor"].squash)]
 
     def modules(self) -> dict[str, nn.Module | object]:
         parts: dict = {"sac": self.nets, "q_optimizer": self.optimizers.q, "pi_optimizer": self.optimizers.pi,

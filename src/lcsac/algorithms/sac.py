@@ -17,10 +17,8 @@ from lcsac.algorithms import losses
 from lcsac.algorithms.base import Algorithm, register
 from lcsac.algorithms.fused import FusedUpdate
 from lcsac.algorithms.losses import Batch, Optimizers
-from lcsac.algorithms.networks import SACNetworks
 from lcsac.config import Config
 from lcsac.context.history import History, NoContext, RawHistory
-from lcsac.ops.kernels import adam
 from lcsac.replay_buffers import RLBuffer
 
 
@@ -34,13 +32,9 @@ class SoftActorCritic(Algorithm):
         super().__init__(config, observation_space, action_space)
         cfg = config
         self.context_dim = self.context_size()
-        self.nets = SACNetworks(self.obs_dim, self.act_dim, self.context_dim, action_space.low, action_space.high,
-                                hidden_sizes=cfg.hidden_sizes, gamma=cfg.gamma, tau=cfg.tau, alpha=cfg.alpha,
-                                autotune_alpha=cfg.autotune_alpha, critic_layer_norm=cfg.critic_norm).to(self.device)
+        self.nets = self.sac_networks(self.context_dim, action_space)
         self.actor = self.nets.actor
-        self.optimizers = Optimizers(adam(self.nets.critic.parameters(), cfg.lr),
-                                     adam(self.nets.actor.parameters(), cfg.lr),
-                                     adam([self.nets.log_alpha], cfg.lr) if cfg.autotune_alpha else None)
+        self.optimizers = Optimizers.adam(self.nets, cfg.lr)
         self.sac_update = FusedUpdate(self.nets, self.optimizers)  # `losses.update`, faster; equal to it
         self.rl_buffer = RLBuffer(cfg.buffer_size, self.obs_dim, self.act_dim, self.context_dim)
 

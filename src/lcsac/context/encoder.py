@@ -60,13 +60,10 @@ class ContextEncoder(nn.Module):
     """Maps a sequence of transitions [B, T, |s|+|a|+1] to a context for every prefix, [B, T, d]."""
 
     def __init__(self, transition_dim: int, context_dim: int, hidden: int = 128,
-                 probabilistic: bool = False, squash: bool = False, normalize: bool = False) -> None:
+                 probabilistic: bool = False, squash: bool = False) -> None:
         super().__init__()
         self.transition_dim, self.context_dim, self.probabilistic = transition_dim, context_dim, probabilistic
-        self.squash, self.normalize = squash, normalize
-        if normalize:  # e ↦ (e − mean) / std, set from D_c by `set_input_statistics` (saved with the weights)
-            self.register_buffer("input_mean", torch.zeros(transition_dim))
-            self.register_buffer("input_std", torch.ones(transition_dim))
+        self.squash = squash
         self.input = nn.Linear(transition_dim, hidden)
         self.lstm = nn.LSTM(hidden, hidden, num_layers=1, batch_first=True)
         self.output = nn.Linear(hidden, hidden)
@@ -85,17 +82,8 @@ class ContextEncoder(nn.Module):
         return self.lstm(self.embed(transitions), state)  # one input projection for the whole sequence
 
     def embed(self, transitions: Tensor) -> Tensor:
-        """The LSTM's input, relu(Linear(e)), for transitions [..., |e|] (training and acting alike); with
-        `normalize`, e is first standardised by the statistics of D_c (padding included: the same for both)."""
-        if self.normalize:
-            transitions = (transitions - self.input_mean) / self.input_std
+        """The LSTM's input, relu(Linear(e)), for transitions [..., |e|] (training and acting alike)."""
         return torch.relu(data_linear(transitions, self.input.weight, self.input.bias))
-
-    @torch.no_grad()
-    def set_input_statistics(self, transitions: Tensor) -> None:
-        """Mean and std (floored at 1e-2) of each entry of e over `transitions` [N, |e|]."""
-        self.input_mean.copy_(transitions.mean(0))
-        self.input_std.copy_(transitions.std(0).clamp(min=1e-2))
 
     def heads(self, h: Tensor) -> ContextDistribution:
         """The context heads on LSTM outputs h [..., hidden]."""

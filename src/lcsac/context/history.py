@@ -59,8 +59,6 @@ class StepWeights:
     def __init__(self, encoder: ContextEncoder) -> None:
         lstm = encoder.lstm
         self.hidden, self.squash = lstm.hidden_size, encoder.squash
-        self.mean = _copy(encoder.input_mean) if encoder.normalize else None
-        self.std = _copy(encoder.input_std) if encoder.normalize else None
         self.w_in, self.b_in = _copy(encoder.input.weight, True), _copy(encoder.input.bias)
         self.w_ih, self.w_hh = _copy(lstm.weight_ih_l0, True), _copy(lstm.weight_hh_l0, True)
         self.b_gates = _copy(lstm.bias_ih_l0) + _copy(lstm.bias_hh_l0)
@@ -71,9 +69,7 @@ class StepWeights:
                                                                              _copy(head.bias))
 
     def embed(self, e: np.ndarray) -> np.ndarray:
-        """relu(W e + b) for one transition e [|e|] (standardised first with `normalize`): [H]."""
-        if self.mean is not None:
-            e = (e - self.mean) / self.std
+        """relu(W e + b) for one transition e [|e|]: [H]."""
         return np.maximum(e @ self.w_in + self.b_in, 0)
 
     def cell(self, x: np.ndarray, h: np.ndarray, c: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -122,6 +122,11 @@ def plot_contexts(contexts: np.ndarray, tasks: np.ndarray, title: str = ""):
     return fig
 
 
+def spread_columns(squashed: bool) -> list[str]:
+    """The statistics `spread_stats` gives (train.csv's columns): `saturated` only for a squashed context."""
+    return ["context_std", "saturated"] if squashed else ["context_std"]
+
+
 def spread_stats(contexts: torch.Tensor, squashed: bool) -> dict[str, torch.Tensor]:
     """`context_spread` of an update's contexts, in torch (no host sync inside an update)."""
     c = contexts.detach().reshape(-1, contexts.shape[-1])

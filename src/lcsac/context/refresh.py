@@ -17,7 +17,7 @@ from lcsac.replay_buffers import ContextBuffer, RLBuffer
 def window_contexts(encoder: ContextEncoder, buffer: ContextBuffer, slots: np.ndarray, window: int,
                     device: torch.device) -> tuple[Tensor, Tensor]:
     """c and c' of the steps at `slots` from D_c's windows (D_c and D_rl share slots)."""
-    seq = torch.as_tensor(buffer.windows(slots, window, 1, "window").seq, device=device)
+    seq = torch.as_tensor(buffer.windows(slots, window).seq, device=device)
     contexts = encoder(torch.cat([seq[:, :window], seq[:, 1:]]))[0].mu[:, -1]
     return contexts[: len(slots)], contexts[len(slots):]
 
@@ -34,7 +34,7 @@ def refresh_contexts(encoder: ContextEncoder, rl: RLBuffer, dc: ContextBuffer, w
     slots = np.arange(n)
     for start in range(0, n, chunk):
         part = slots[start : start + chunk]
-        seq = torch.as_tensor(dc.windows(part, window, 1, "window").seq[:, 1:], device=device)
+        seq = torch.as_tensor(dc.windows(part, window).seq[:, 1:], device=device)
         rl.next_context[part] = encoder(seq)[0].mu[:, -1].cpu().numpy()
     step, offset = dc.global_step(slots), dc.offset[slots]
     has_prev = (offset > 0) & (step - 1 >= dc.total - n)
