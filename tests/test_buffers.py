@@ -52,21 +52,6 @@ def test_fifo_overwrites_oldest_and_windows_stay_in_episode():
     assert not batch.valid[i, :5].any()
 
 
-def test_episode_mode_segments_start_at_the_episode_start():
-    buffer = ContextBuffer(1000, obs_dim=2, act_dim=1)
-    fill(buffer, [30, 8, 25])
-    rng = np.random.default_rng(0)
-    batch = buffer.sample_windows(200, rng, window=10, horizon=1, mode="episode")
-    for i in range(200):
-        a = batch.anchor[i]
-        assert 0 <= a < 10
-        assert not batch.valid[i, 0] and not batch.seq[i, 0].any()  # the zero start step
-        ep = batch.seq[i, a + 1, 0]
-        assert batch.seq[i, a + 1, 1] == a  # the positive is e_t with t = anchor
-        for p in range(1, a + 2):
-            assert batch.valid[i, p] and batch.seq[i, p, 0] == ep and batch.seq[i, p, 1] == p - 1
-
-
 def test_sampling_is_uniform_and_rl_buffer_keeps_contexts():
     rl = RLBuffer(50, obs_dim=1, act_dim=1, context_dim=2)
     for k in range(80):

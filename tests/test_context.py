@@ -6,29 +6,23 @@ import pytest
 import torch
 
 from lcsac import Trainer
+from lcsac.algorithms import losses
 from lcsac.context.encoder import ContextEncoder
 from lcsac.context.history import ContextHistory, StepWeights
+from lcsac.context.refresh import window_contexts
 
 
-@pytest.mark.parametrize("mode", ["window"])
-def test_acting_context_equals_context_recomputed_from_buffer(mode, tiny):
+def test_acting_context_equals_context_recomputed_from_buffer(tiny):
     # No updates (update_start > steps): the encoder is the same at collection time and now.
-    model = Trainer(tiny(update_start=10_000, steps=400, window=8,
-                         eval_every=10_000, refresh_contexts=mode == "window"))
+    model = Trainer(tiny(update_start=10_000, steps=400, window=8, eval_every=10_000))
     model.learn()
     agent = model.algorithm
     slots = np.arange(len(agent.rl_buffer))
-    if mode == "episode":  # training windows in episode mode cover the first l steps of an episode
-        slots = slots[agent.context_buffer.offset[slots] < 8]
-    batch = agent.context_buffer.windows(slots, window=8, mode=mode)
+    batch = agent.context_buffer.windows(slots, window=8)
     with torch.no_grad():
-        dist, _ = agent.encoder(torch.as_tensor(batch.seq[:, :8 if mode == "window" else 9]))
-        rows = torch.arange(len(slots))
-        recomputed = dist.mu[rows, torch.as_tensor(batch.anchor)].numpy()
-        if mode == "window":  # c' is the window shifted by one step, which ends with e_t
-            following = agent.encoder(torch.as_tensor(batch.seq[:, 1:9]))[0].mu[:, -1].numpy()
-        else:  # c' is the next output of the same carried LSTM state
-            following = dist.mu[rows, torch.as_tensor(batch.anchor + 1)].numpy()
+        recomputed = agent.encoder(torch.as_tensor(batch.seq[:, :8]))[0].mu[:, -1].numpy()
+        # c' is the window shifted by one step, which ends with e_t
+        following = agent.encoder(torch.as_tensor(batch.seq[:, 1:9]))[0].mu[:, -1].numpy()
     np.testing.assert_allclose(agent.rl_buffer.context[slots], recomputed, atol=1e-5)
     np.testing.assert_allclose(agent.rl_buffer.next_context[slots], following, atol=1e-5)
     # the context really depends on the history (not a constant)
@@ -56,11 +50,11 @@ def test_first_context_of_an_episode_is_the_all_padding_context(tiny):
                                atol=1e-6)
 
 
-@pytest.mark.parametrize("mode", ["window", "episode"])
+@pytest.mark.parametrize("mode", ["window", "episode"])  # LC-SAC's windows, rsac's carried state
 def test_refresh_after_an_encoder_change_equals_recomputing_the_window(mode, tiny):
-    model = Trainer(tiny(update_start=10_000, steps=1, window=6,
-                       refresh_contexts=mode == "window"))
-    history, encoder = model.algorithm.history(training=False), model.algorithm.encoder
+    model = Trainer(tiny(update_start=10_000, steps=1, window=6))
+    encoder = model.algorithm.encoder
+    history = ContextHistory(encoder, 6, mode)
     rng = np.random.default_rng(0)
     history.reset()
     steps = [(rng.standard_normal(2), rng.uniform(-1, 1, 2), float(rng.standard_normal())) for _ in range(9)]
@@ -89,20 +83,17 @@ def test_recomputed_contexts_equal_the_stored_ones_while_the_encoder_is_unchange
     model.learn()
     agent = model.algorithm
     slots = np.arange(len(agent.rl_buffer))
-    c, c_next = agent.recompute_contexts(slots)
+    c, c_next = window_contexts(agent.encoder, agent.context_buffer, slots, agent.config.window, agent.device)
     np.testing.assert_allclose(c.numpy(), agent.rl_buffer.context[slots], atol=1e-5)
     np.testing.assert_allclose(c_next.numpy(), agent.rl_buffer.next_context[slots], atol=1e-5)
-    stats = agent.update_rl()[0]  # and a SAC update on recomputed contexts runs
-    assert torch.isfinite(stats["loss_q"])
 
 
-@pytest.mark.parametrize("bootstrap", ["next", "current", "start"])
+@pytest.mark.parametrize("bootstrap", ["next", "start"])
 def test_bootstrap_context_picks_the_context_of_the_td_targets_next_state(tiny, bootstrap):
     model = Trainer(tiny(update_start=10_000, steps=300, eval_every=10_000, bootstrap_context=bootstrap))
     model.learn()
-    agent, seen = model.algorithm, []
-    agent._sac_update = lambda batch: seen.append(batch) or {}
-    agent.update_rl(20)
+    agent = model.algorithm
+    seen = list(agent.batches(20))  # as the SAC updates of a burst get them
     rl, starts = agent.rl_buffer, 0
     for batch in seen:
         # the batch's (obs, act) rows identify its slots; c is always the stored c of those slots
@@ -111,7 +102,7 @@ def test_bootstrap_context_picks_the_context_of_the_td_targets_next_state(tiny, 
         np.testing.assert_array_equal(batch.context.numpy(), rl.context[rows])
         first = agent.context_buffer.offset[rows] == 0  # an episode's first step: c is the empty window's
         starts += int(first.sum())
-        own = {"next": np.zeros_like(first), "current": np.ones_like(first), "start": first}[bootstrap]
+        own = {"next": np.zeros_like(first), "start": first}[bootstrap]
         expected = np.where(own[:, None], rl.context[rows], rl.next_context[rows])
         np.testing.assert_array_equal(batch.next_context.numpy(), expected)
         assert bootstrap == "next" or not np.array_equal(rl.next_context[rows], rl.context[rows])
@@ -120,28 +111,30 @@ def test_bootstrap_context_picks_the_context_of_the_td_targets_next_state(tiny, 
         assert starts < sum(len(b.obs) for b in seen)
 
 
-@pytest.mark.parametrize("mode", ["window", "episode"])
-def test_bootstrap_start_holds_in_the_encoders_critic_term(tiny, mode):
+def test_bootstrap_start_holds_in_the_encoders_critic_term(tiny, monkeypatch):
     # beta_critic's L_critic on D_c's windows takes c in V(s', .) at an episode's first step, c' elsewhere
     model = Trainer(tiny(update_start=10_000, steps=300, eval_every=10_000, beta_critic=0.5))
     model.learn()
-    agent = model.algorithm
-    windows = agent.context_buffer.sample_windows(256, np.random.default_rng(0), agent.config.window,
-                                                  agent.objective.ahead, mode)
+    agent, length = model.algorithm, model.config.window
+    state = agent.rng.bit_generator.state
+    windows = agent.context_buffer.sample_windows(agent.config.batch_size, agent.rng, length, agent.objective.ahead)
     first = torch.as_tensor(windows.first)
     assert 0 < int(first.sum()) < len(first)
+    with torch.no_grad():
+        c = agent.encoder(torch.as_tensor(windows.seq[:, :length]))[0].mu[:, -1]
     seen = {}
 
-    def capture(obs, context, act, rew, next_obs, next_context, terminated):
-        seen[agent.config.bootstrap_context] = (context.detach(), next_context)
+    def capture(nets, b, next_context, next_critic_context):
+        seen[agent.config.bootstrap_context] = next_context
         raise InterruptedError  # before the step: both calls see the same encoder
 
-    agent.sac.critic_loss = capture
+    monkeypatch.setattr(losses, "td_target", capture)
     for bootstrap in ("start", "next"):
-        agent.config.bootstrap_context = bootstrap
+        agent.config = agent.config.replace(bootstrap_context=bootstrap)
+        agent.rng.bit_generator.state = state  # update_encoder draws the windows above
         with pytest.raises(InterruptedError):
-            agent.update_encoder(windows)
-    (c, start), (_, after) = seen["start"], seen["next"]
+            agent.update_encoder()
+    start, after = seen["start"], seen["next"]
     torch.testing.assert_close(start[first], c[first])
     torch.testing.assert_close(start[~first], after[~first])
     assert not torch.allclose(after[first], c[first])  # c' differs from c there: the choice is seen
@@ -151,8 +144,7 @@ def test_bootstrap_start_holds_in_the_encoders_critic_term(tiny, mode):
 def test_the_numpy_step_computes_the_encoders_own_equations(probabilistic):
     # StepWeights: embed, nn.LSTM's cell on slots sharing one input, and the heads, against the PyTorch modules
     torch.manual_seed(0)
-    encoder = ContextEncoder(7, 3, hidden=16, probabilistic=probabilistic, squash=True, normalize=True)
-    encoder.set_input_statistics(3.0 + 2.0 * torch.randn(100, 7))  # a mean and scale far from (0, 1)
+    encoder = ContextEncoder(7, 3, hidden=16, probabilistic=probabilistic, squash=True)
     w = StepWeights(encoder)
     e = np.random.default_rng(1).normal(3.0, 2.0, 7).astype(np.float32)
     h, c = torch.randn(5, 16), torch.randn(5, 16)

@@ -99,8 +99,8 @@ def test_one_update_equals_the_golden_file(case, golden):
     for k, v in after.items():
         np.testing.assert_allclose(own[k].detach().numpy(), v, rtol=1e-6, atol=1e-6, err_msg=k)
     if f"{case}/rl_context" in golden:
-        np.testing.assert_allclose(algorithm.rl_buffer.context[: len(algorithm.rl_buffer)], golden[f"{case}/rl_context"],
-                                   rtol=1e-6, atol=1e-6)
+        stored = algorithm.rl_buffer.context[: len(algorithm.rl_buffer)]
+        np.testing.assert_allclose(stored, golden[f"{case}/rl_context"], rtol=1e-6, atol=1e-6)
 
 
 @pytest.mark.parametrize("case", list(CASES))

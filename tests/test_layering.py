@@ -1,4 +1,5 @@
-"""The module layering of docs/ARCHITECTURE.md holds: every module imports only from layers below its own."""
+"""The package layering of docs/ARCHITECTURE.md holds: every module imports only from its own subpackage
+or from subpackages in layers below it."""
 
 import ast
 import re
@@ -9,17 +10,22 @@ PACKAGE = ROOT / "src" / "lcsac"
 
 
 def documented_layers() -> dict[str, int]:
-    """module -> layer, from the table in docs/ARCHITECTURE.md."""
+    """top-level part (subpackage or module) -> layer, from the table in docs/ARCHITECTURE.md."""
     text = (ROOT / "docs" / "ARCHITECTURE.md").read_text()
     layers = {}
-    for number, modules in re.findall(r"^\| (\d+) \| (.+) \|$", text, flags=re.M):
-        for name in re.findall(r"`([a-z_]+)`", modules):
+    for number, parts in re.findall(r"^\| (\d+) \| (.+) \|$", text, flags=re.M):
+        for name in re.findall(r"`([a-z_]+)/?`", parts):
             layers[name] = int(number)
     return layers
 
 
+def part_of(path: Path) -> str:
+    rel = path.relative_to(PACKAGE)
+    return rel.parts[0] if len(rel.parts) > 1 else rel.stem
+
+
 def lcsac_imports(path: Path) -> set[str]:
-    """The top-level lcsac modules a file imports (`from lcsac.x import`, `from lcsac import x`)."""
+    """The top-level lcsac parts a file imports (`from lcsac.x... import`, `from lcsac import x`)."""
     found = set()
     for node in ast.walk(ast.parse(path.read_text())):
         if isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
@@ -33,20 +39,20 @@ def lcsac_imports(path: Path) -> set[str]:
     return found
 
 
-def test_every_module_is_in_the_documented_layers():
-    modules = {p.stem for p in PACKAGE.glob("*.py") if p.stem != "__init__"} | {"envs"}
-    assert modules == set(documented_layers())
+def library_files() -> list[Path]:
+    return [p for p in PACKAGE.rglob("*.py") if p != PACKAGE / "__init__.py"]
 
 
-def test_modules_import_only_from_lower_layers():
-    layers = documented_layers()
-    wrong = []
-    for path in [*PACKAGE.glob("*.py"), *(PACKAGE / "envs").glob("*.py")]:
-        if path.name == "__init__.py" and path.parent == PACKAGE:
-            continue  # the package re-exports the public API
-        module = "envs" if path.parent.name == "envs" else path.stem
-        for imported in lcsac_imports(path) - {module, "__version__", "Trainer", "Config"}:
-            if imported not in layers or layers[imported] >= layers[module]:
-                wrong.append(f"{module} (layer {layers[module]}) imports {imported} "
+def test_every_part_is_in_the_documented_layers():
+    assert {part_of(p) for p in library_files()} == set(documented_layers())
+
+
+def test_parts_import_only_from_their_own_or_lower_layers():
+    layers, wrong = documented_layers(), []
+    for path in library_files():
+        part = part_of(path)
+        for imported in lcsac_imports(path) - {part, "__version__"}:
+            if imported not in layers or layers[imported] >= layers[part]:
+                wrong.append(f"{path.relative_to(PACKAGE)} (layer {layers[part]}) imports {imported} "
                              f"(layer {layers.get(imported)})")
     assert not wrong, wrong

@@ -8,7 +8,8 @@
 
 from lcsac import algorithms, envs  # noqa: F401  (the algorithms and environments register themselves)
 from lcsac.config import Config, ConfigError
-from lcsac.training.trainer import LCSAC, RSAC, SAC, Trainer
+from lcsac.training.models import LCSAC, RSAC, SAC
+from lcsac.training.trainer import Trainer
 
 __version__ = "0.1.0"
 __all__ = ["LCSAC", "RSAC", "SAC", "Trainer", "Config", "ConfigError", "envs", "__version__"]

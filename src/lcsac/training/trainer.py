@@ -2,7 +2,8 @@
 
 Every env step: act with the context in hand (the algorithm's `History`), store the step, compute the next
 context, and run whatever updates the algorithm's schedule has due (`Algorithm.update`). Every `eval_every`
-steps: evaluation on a separate env. `SAC`, `LCSAC` and `RSAC` are this trainer with their algorithm.
+steps: evaluation on a separate env. `SAC`, `LCSAC` and `RSAC` (`lcsac.training.models`) are this trainer
+with their algorithm.
 
 Checkpoints are taken at episode ends (the first one after every `checkpoint_every` steps, on Ctrl-C
 or SIGTERM, and at the end), where the whole run state is plain data: networks, optimisers, buffers,
@@ -25,7 +26,7 @@ import torch
 from tqdm import tqdm
 
 from lcsac import algorithms, envs
-from lcsac.config import SB3_ALGOS, Config, ConfigError
+from lcsac.config import ALGORITHMS, Config, ConfigError
 from lcsac.evaluation.evaluate import ContextSamples, evaluate, make_eval_env
 from lcsac.evaluation.policy import Policy
 from lcsac.training import checkpoint, lock
@@ -68,20 +69,21 @@ def seed_everything(seed: int) -> None:
 class Trainer:
     """Train and evaluate one algorithm (`config.algo`) on a Gymnasium environment.
 
-    >>> model = Trainer(Config(algo="lcsac", env="lcsac/PointGoal-v0", steps=20_000))
+    >>> model = Trainer(Config(env="lcsac/PointGoal-v0", steps=20_000))
     >>> model.learn(out="runs/demo")      # doctest: +SKIP
     >>> model.evaluate(episodes=10)       # doctest: +SKIP
     """
 
-    algo: str | None = None  # set by the public classes (`SAC`, `LCSAC`, `RSAC`): the algorithm they train
+    algo: str | None = None  # set by the public classes (`lcsac.training.models`): the algorithm they train
 
     def __init__(self, config: Config | None = None, **overrides) -> None:
         config = config or Config()
         if self.algo is not None and config.algo != self.algo:
             overrides = {"algo": self.algo, **overrides}
         self.config = cfg = config.replace(**overrides) if overrides else config
-        if cfg.algo in SB3_ALGOS:
-            raise ConfigError(f"algo={cfg.algo} is a Stable-Baselines3 baseline: use lcsac.experiments.sb3.Baseline")
+        if cfg.algo not in ALGORITHMS:
+            raise ConfigError(f"algo={cfg.algo} is not one of lcsac's algorithms ({', '.join(ALGORITHMS)}): "
+                              "a Stable-Baselines3 baseline runs through lcsac.experiments.sb3.Baseline")
         if cfg.device.startswith("cuda") and not torch.cuda.is_available():
             raise ConfigError(f"device={cfg.device}: CUDA is not available on this machine (use cpu)")
         torch.set_num_threads(cfg.threads or available_cores())
@@ -311,7 +313,10 @@ class Trainer:
         if differ:
             raise checkpoint.CheckpointError(f"{run_dir}: {run_files.CONFIG} does not match the checkpoint "
                                              f"({'; '.join(differ)})")
-        model = _class_of(config.algo, cls)(config)
+        if cls.algo is not None and cls.algo != config.algo:
+            raise ConfigError(f"{run_dir}: the run is algo={config.algo}; load it with {cls.__name__}'s base, "
+                              "Trainer.load")
+        model = cls(config)
         try:
             model.algorithm.load_state_dict(state["agent"])
         except (KeyError, ValueError, RuntimeError) as e:
@@ -338,28 +343,3 @@ def _catch_stop_signals(stop: threading.Event):
     previous = {s: signal.signal(s, handler) for s in (signal.SIGINT, signal.SIGTERM)}
     return lambda: [signal.signal(s, h) for s, h in previous.items()]
 
-
-class SAC(Trainer):
-    """Soft Actor-Critic: `SAC(env="HalfCheetah-v5", steps=200_000).learn(out="runs/hc")`."""
-
-    algo = "sac"
-
-
-class LCSAC(Trainer):
-    """Latent-Context SAC: `LCSAC(env="lcsac/PointGoal-v0", steps=50_000).learn(out="runs/pg")`."""
-
-    algo = "lcsac"
-
-
-class RSAC(Trainer):
-    """Recurrent SAC (Ni et al., 2022): `RSAC(env="lcsac/PointGoal-v0").learn()`."""
-
-    algo = "rsac"
-
-
-def _class_of(algo: str, asked: type[Trainer]) -> type[Trainer]:
-    """The public class of `algo` (a `load` through `Trainer` gives the run's own), or `asked` if it has none."""
-    found = next((c for c in (SAC, LCSAC, RSAC) if c.algo == algo), None)
-    if asked.algo is not None and asked.algo != algo:
-        raise ConfigError(f"{asked.__name__}.load: the run is algo={algo}; load it with Trainer.load")
-    return found or asked
