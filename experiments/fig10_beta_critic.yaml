@@ -1,5 +1,5 @@
 # Paper Fig. 10: weight of the critic loss in the encoder objective, beta_1 in {0, 0.5, 1}.
-# The paper's LC-SAC (preset: paper, SPEC §1); drop the preset to run the lcsac defaults.
+# The paper's LC-SAC (preset: paper); drop the preset to run the lcsac defaults.
 name: fig10_beta_critic
 steps: 1000000
 eval_every: 10000

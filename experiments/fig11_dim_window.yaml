@@ -1,5 +1,5 @@
 # Paper Fig. 11: context dimension d in {5, 10} x window l in {20, 100} on pick-place.
-# The paper's LC-SAC (preset: paper, SPEC §1); drop the preset to run the lcsac defaults.
+# The paper's LC-SAC (preset: paper); drop the preset to run the lcsac defaults.
 name: fig11_dim_window
 steps: 1000000
 eval_every: 10000

@@ -1,6 +1,6 @@
 # Paper Fig. 5: MuJoCo locomotion, LC-SAC vs SAC vs PPO, DDPG, TD3 (Stable-Baselines3 defaults; the paper
 # used Spinning Up's defaults). The baselines need: pip install 'lcsac[bench]'.
-# The paper's LC-SAC (preset: paper, SPEC §1); drop the preset to run the lcsac defaults.
+# The paper's LC-SAC (preset: paper); drop the preset to run the lcsac defaults.
 name: fig5_mujoco
 steps: 1000000
 eval_every: 10000

@@ -1,5 +1,5 @@
 # Paper Fig. 6: Meta-World ML1 with hidden goals, LC-SAC vs SAC.
-# The paper's LC-SAC (preset: paper, SPEC §1); drop the preset to run the lcsac defaults.
+# The paper's LC-SAC (preset: paper); drop the preset to run the lcsac defaults.
 name: fig6_metaworld
 steps: 1000000
 eval_every: 10000

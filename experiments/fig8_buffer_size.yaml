@@ -1,5 +1,5 @@
 # Paper Fig. 8: replay buffer size rlbs 1e6 vs 1e5 on reach-10.
-# The paper's LC-SAC (preset: paper, SPEC §1); drop the preset to run the lcsac defaults.
+# The paper's LC-SAC (preset: paper); drop the preset to run the lcsac defaults.
 name: fig8_buffer_size
 steps: 1000000
 eval_every: 10000

@@ -1,5 +1,5 @@
 # Paper Fig. 9: encoder update interval N_c = 5000 / 500 / 50 on push.
-# The paper's LC-SAC (preset: paper, SPEC §1); drop the preset to run the lcsac defaults.
+# The paper's LC-SAC (preset: paper); drop the preset to run the lcsac defaults.
 name: fig9_context_update_every
 steps: 1000000
 eval_every: 10000

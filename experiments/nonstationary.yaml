@@ -1,4 +1,4 @@
-# Beyond the paper (SPEC section 3): physics that change per episode and within an episode.
+# Beyond the paper: physics that change per episode and within an episode.
 name: nonstationary
 steps: 1000000
 eval_every: 10000

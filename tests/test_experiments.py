@@ -22,17 +22,13 @@ ROOT = Path(__file__).resolve().parents[1]
 def test_every_experiment_file_expands_to_the_runs_it_names():
     expected = {"fig5_mujoco": 4 * 5 * 5, "fig6_metaworld": 4 * 2 * 5, "fig7_context_type": 4 * 5,
                 "fig8_buffer_size": 2 * 5, "fig9_context_update_every": 3 * 5, "fig10_beta_critic": 3 * 5,
-                "fig11_dim_window": 4 * 5, "nonstationary": 4 * 2 * 5, "pointgoal": 9 * 5 + 2 + 3,
-                "metaworld_hidden_goal": 2 * 3 * 3, "suite/point": 2 * (5 * 5 + 2 + 5 + 3 + 2),
-                "suite/reach_fixed": 6 * 3 + 1 + 2 + 2, "suite/cheetah_vel": 5 * 3 + 1 + 1 + 1 + 2 + 2,
-                "suite/cheetah_dynamics": 3 * 3 + 3 + 2 + 2 + 2 + 2, "suite/mujoco_plain": 2 * 2 * 5 + 2,
-                "screens/suite_levers": 2 * 9 * 2, "screens/state_decoding": 3 * 2 * 2, "screens/rsac_design": 3,
-                "screens/cost_levers": 3 * 3 * 2, "screens/critic_norm_reach": 3 * 2, "screens/critic_norm_vel": 5,
-                "screens/presquash_vel": 1, "screens/critic_gradient": 3 * 2,
-                "screens/presquash_points": 3 * 2, "screens/critic_gradient_vel": 1 + 2 + 3,
-                "screens/bootstrap_points": 3 * (2 + 5), "screens/bootstrap_reach": 3,
-                "screens/bootstrap_gear": 3, "screens/bootstrap_mujoco": 10,
-                "screens/warmup_cost": 3 * 5, "screens/warmup_cost_reach": 2, "screens/warmup_cost_gear": 2}
+                "fig11_dim_window": 4 * 5, "nonstationary": 4 * 2 * 5, "pointgoal": 5 * 5 + 3,
+                "metaworld_hidden_goal": 2 * 3 * 3, "suite/point": 2 * (4 * 5 + 3),
+                "suite/reach_fixed": 4 * 3 + 2, "suite/cheetah_vel": 4 * 3 + 2,
+                "suite/cheetah_dynamics": 4 * 3 + 2 + 2 + 2, "suite/mujoco_plain": 2 * 2 * 5,
+                "metaworld_fixed_object": 3 * 3, "suite/cheetah_dynamics_search": 2 * 2}
+    files = (ROOT / "experiments").rglob("*.yaml")
+    assert {str(p.relative_to(ROOT / "experiments").with_suffix("")) for p in files} == set(expected)
     for name, count in expected.items():
         runs = experiments.expand(experiments.load(ROOT / "experiments" / f"{name}.yaml"))
         assert len(runs) == count, name
@@ -46,8 +42,8 @@ def test_grid_field_values_and_scale():
     assert sorted({r.seed for r in runs}) == [0, 1, 2, 3, 4]
     fig7 = experiments.expand(experiments.load(ROOT / "experiments" / "fig7_context_type.yaml"))
     prob_s = [r for r in fig7 if r.variant == "probabilistic-s"]
-    assert all(r.config.context_type == "probabilistic" and r.config.positive == "s" and r.config.beta_kl == 0.2
-               for r in prob_s)
+    assert prob_s and all(r.config.context_type == "probabilistic" and r.config.encoder_objective == "infonce-s"
+                          and r.config.beta_kl == 0.2 for r in prob_s)
 
 
 def test_a_bad_variant_is_named_in_the_error():

@@ -40,7 +40,7 @@ def build_parser() -> argparse.ArgumentParser:
                                        "tb/ and checkpoint/.",
                            epilog="config fields (set with --set key=value or in --config FILE.yaml):\n"
                                   + describe_fields())
-    train.add_argument("--preset", help="lcsac (default: the best measured configuration) or paper (SPEC §1)")
+    train.add_argument("--preset", help="lcsac (the defaults) or paper (the published LC-SAC)")
     train.add_argument("--algo", help=f"lcsac, sac, rsac, {', '.join(SB3_ALGOS)} (default: lcsac)")
     train.add_argument("--env", help="environment id, see 'lcsac envs' (default: lcsac/PointGoal-v0)")
     train.add_argument("--steps", help="environment steps (default: 100000)")

@@ -88,7 +88,8 @@ class Config:
     window: int = _opt(20, "l: transitions per context window", low=1)
     encoder_objective: str = _opt("reward", "what trains the encoder: reward (decode the rewards and state "
                                   "changes around the window from (c, s, a)) or infonce (predict the next "
-                                  "transition against in-batch negatives, paper eq. 4)", choices=("infonce", "reward"))
+                                  "transition against in-batch negatives, paper eq. 4; infonce-s: the next s alone)",
+                                  choices=("infonce", "infonce-s", "reward"))
     beta_critic: float = _opt(0.0, "beta_1: weight of the critic loss in the encoder objective", low=0)
     beta_kl: float = _opt(0.0, "beta_2: weight of KL(q(c|e) || N(0, I)) (probabilistic context)", low=0)
     refresh_contexts: bool = _opt(True, "after every encoder burst recompute the contexts stored in D_rl with "

@@ -1,4 +1,4 @@
-"""The context encoder q_ω(c | e): Linear → ReLU → LSTM → Linear → ReLU → head(s) (SPEC §1).
+"""The context encoder q_ω(c | e): Linear → ReLU → LSTM → Linear → ReLU → head(s).
 
 Input per step is e_t = concat(s_t, a_t, r_t). The deterministic context is the `mu` head; the
 probabilistic one adds a `log_std` head (clamped to [-20, 2]) and samples c = mu + σ·ε while training.

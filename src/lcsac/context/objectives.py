@@ -45,11 +45,17 @@ def _infonce(cfg: Config, obs_dim: int, act_dim: int) -> nn.Module:
     return InfoNCE(obs_dim + act_dim + 1, cfg.context_dim)
 
 
+def _infonce_state(cfg: Config, obs_dim: int, act_dim: int) -> nn.Module:
+    """The paper's Fig. 7 variant: the next s alone is the positive."""
+    return InfoNCE(obs_dim, cfg.context_dim)
+
+
 def _reward(cfg: Config, obs_dim: int, act_dim: int) -> nn.Module:
     return RewardDecoder(cfg.context_dim, obs_dim, act_dim)
 
 
-OBJECTIVES: dict[str, Callable[[Config, int, int], nn.Module]] = {"infonce": _infonce, "reward": _reward}
+OBJECTIVES: dict[str, Callable[[Config, int, int], nn.Module]] = {"infonce": _infonce, "infonce-s": _infonce_state,
+                                                                  "reward": _reward}
 
 
 def build(cfg: Config, obs_dim: int, act_dim: int) -> nn.Module:

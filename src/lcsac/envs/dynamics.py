@@ -1,4 +1,4 @@
-"""Environments whose dynamics or reward change, hidden from the observation (SPEC §3).
+"""Environments whose dynamics or reward change, hidden from the observation.
 
 `NonStationaryDynamics` scales a MuJoCo model's body masses, joint damping, geom friction and gravity
 by factors drawn log-uniformly from [low, high], once per episode or again every K steps (a change in

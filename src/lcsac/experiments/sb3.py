@@ -17,6 +17,7 @@ import torch
 
 from lcsac import envs
 from lcsac.config import SB3_ALGOS, Config, ConfigError
+from lcsac.context.history import NoContext
 from lcsac.evaluation.evaluate import evaluate, make_eval_env
 from lcsac.training import checkpoint, lock
 from lcsac.training import run_dir as run_files
@@ -29,8 +30,8 @@ class _Predictor:
     def __init__(self, model) -> None:
         self.model = model
 
-    def history(self, training: bool):
-        return None
+    def history(self, training: bool) -> NoContext:
+        return NoContext()
 
     def act(self, obs, context, deterministic: bool = True) -> np.ndarray:
         return self.model.predict(obs, deterministic=deterministic)[0]
