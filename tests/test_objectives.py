@@ -2,12 +2,10 @@
 
 import csv
 import dataclasses
-import json
 
 import numpy as np
 import pytest
 import torch
-import yaml
 from torch import nn
 
 from lcsac import Trainer, envs
@@ -15,7 +13,6 @@ from lcsac.config import Config
 from lcsac.context import objectives
 from lcsac.context.infonce import InfoNCE
 from lcsac.context.reward_decoder import RewardDecoder
-from lcsac.experiments import grid_state
 
 
 def test_every_config_choice_has_an_objective_and_every_objective_a_choice():
@@ -85,7 +82,8 @@ def test_the_variance_floor_by_hand_keeps_a_dim_that_hardly_moves_from_swamping_
     assert losses[0.0] == pytest.approx((1 + 2e-6 / 1e-6) / 2, rel=1e-3)  # s1's tiny error counts double s0's
     v1 = 0.01 * (1 + 1e-6) / 2  # floored at 1 % of the mean variance
     assert losses[0.01] == pytest.approx((1 + 2e-6 / v1) / 2, rel=1e-3)
-    assert Config().state_var_floor == 0.01
+    lcsac_decoder = objectives.build(Config(), 2, 1)
+    assert lcsac_decoder.state_var_floor == 0.01 and lcsac_decoder.ahead == 30
 
 
 def test_standardized_state_targets_give_the_raw_loss_with_gradients_that_do_not_grow_as_variance_shrinks():
@@ -110,7 +108,7 @@ def test_standardized_state_targets_give_the_raw_loss_with_gradients_that_do_not
         shifted.net[4].bias.copy_(torch.tensor([0.0, 0.1, 0.1]))
     shifted.state_loss(context, segment, valid).backward()
     assert shifted.net[4].bias.grad[1].item() == pytest.approx(shifted.net[4].bias.grad[2].item())
-    assert Config().state_targets == "standardized"
+    assert objectives.build(Config(), 2, 1).standardize_states
 
 
 def test_the_variance_floor_does_not_bind_on_the_point_tasks():
@@ -137,8 +135,8 @@ def test_the_state_term_trains_the_context_and_is_on_by_default_off_in_the_paper
     context = torch.randn(4, 2, requires_grad=True)
     decoder.state_loss(context, torch.randn(4, 6, 5), torch.ones(4, 6, dtype=torch.bool)).backward()
     assert context.grad.abs().sum() > 0
-    assert Config().beta_state == 1.0 and Config.from_dict({"preset": "paper"}).beta_state == 0.0
-    assert "loss_state" not in objectives.build(Config(encoder_objective="infonce"), 3, 1).columns
+    assert "loss_state" in objectives.build(Config(), 3, 1).columns  # lcsac's objective decodes states
+    assert "loss_state" not in objectives.build(Config.from_dict({"preset": "paper"}), 3, 1).columns
 
 
 class MeanReward(nn.Module):
@@ -175,49 +173,10 @@ def test_a_new_objective_trains_and_reaches_train_csv_without_touching_the_train
 
 
 def test_the_state_term_trains_in_the_loop_and_reaches_train_csv(tiny, tmp_path):
-    model = Trainer(tiny(steps=600, env="lcsac/PointDynamics-v0", beta_state=1.0))
+    model = Trainer(tiny(steps=600, env="lcsac/PointDynamics-v0"))
     model.learn(out=tmp_path / "run", progress=False)
     with (tmp_path / "run" / "train.csv").open() as f:
         states = [row["loss_state"] for row in csv.DictReader(f) if row.get("loss_state")]
     assert states and all(np.isfinite(float(v)) and float(v) > 0 for v in states)
     # a resumed model has the decoder's state outputs (1 + obs_dim) in its checkpoint
     assert Trainer.load(tmp_path / "run").algorithm.objective.net[-1].out_features == 1 + 4
-
-
-def test_a_run_saved_before_the_state_decoder_existed_loads_as_it_ran(tiny, tmp_path):
-    """Its config.yaml and checkpoint lack beta_state: it ran without the state decoder (LEGACY), so it
-    loads with beta_state=0 and its decoder fits, though today's default is 1."""
-    run = tmp_path / "old"
-    Trainer(tiny(steps=300, beta_state=0.0)).learn(out=run, progress=False)
-    config = yaml.safe_load((run / "config.yaml").read_text())
-    del config["beta_state"]
-    (run / "config.yaml").write_text(yaml.safe_dump(config))
-    meta = json.loads((run / "checkpoint" / "meta.json").read_text())
-    del meta["config"]["beta_state"]
-    (run / "checkpoint" / "meta.json").write_text(json.dumps(meta))
-    model = Trainer.load(run, resume=True)
-    assert model.config.beta_state == 0.0 and model.algorithm.objective.net[-1].out_features == 1
-    meta = grid_state.checkpoint_meta(run)
-    assert grid_state.config_mismatch(meta, tiny(steps=300, beta_state=0.0)) is None
-    assert "beta_state: run 0.0, grid 1.0" in grid_state.config_mismatch(meta, tiny(steps=300))
-
-
-def test_state_fields_where_nothing_reads_them_are_no_change():
-    """state_var_floor and state_targets act only through the state decoder (beta_state > 0), beta_state only
-    through the reward decoder of LC-SAC: a difference where neither config reads them is the same run, and
-    is a change as soon as one of them does."""
-    from lcsac.training.trainer import config_changes
-
-    no_state = Config.from_dict({"beta_state": 0.0, "state_var_floor": 0.0, "state_targets": "raw"})
-    assert config_changes(no_state, Config.from_dict({"beta_state": 0.0})) == {}
-    with_state = Config.from_dict({"beta_state": 1.0, "state_var_floor": 0.0, "state_targets": "raw"})
-    assert config_changes(with_state, Config()) == {"state_var_floor": (0.0, 0.01),
-                                                    "state_targets": ("raw", "standardized")}
-    # one of the two decodes states: the floor it read differs from the one the other would not read
-    assert set(config_changes(no_state, Config())) == {"beta_state", "state_var_floor", "state_targets"}
-    # SAC and InfoNCE's LC-SAC read none of them
-    sac = Config.from_dict({"algo": "sac", "beta_state": 0.0, "state_targets": "raw"})
-    assert config_changes(sac, Config.from_dict({"algo": "sac"})) == {}
-    infonce = Config.from_dict({"encoder_objective": "infonce", "beta_state": 0.0, "state_var_floor": 0.5})
-    assert config_changes(infonce, Config.from_dict({"encoder_objective": "infonce"})) == {}
-    assert Config.from_dict({"preset": "paper"}).decodes_rewards is False

@@ -1,13 +1,14 @@
 """Recurrent SAC (algo=rsac): segments, the TD target along them, where each loss's gradient goes, masking,
 and the one protocol for acting and training."""
 
+import gymnasium as gym
 import numpy as np
 import pytest
 import torch
-from conftest import RefSAC as SAC
 
 from lcsac import Config, Trainer
-from lcsac.algorithms.rsac import RecurrentSAC
+from lcsac.algorithms import build, losses
+from lcsac.algorithms.rsac import EncoderContexts, RecurrentSAC, segment_batch, segment_contexts
 from lcsac.replay_buffers import ContextBuffer, SegmentBatch
 
 OBS, ACT = 2, 1
@@ -25,11 +26,21 @@ def filled_buffer(episodes=((3, True), (6, False))) -> ContextBuffer:
     return buf
 
 
-def rsac_of(separate=False, seed=0):
+def rsac_of(seed=0) -> RecurrentSAC:
     torch.manual_seed(seed)
-    sac = SAC(OBS, ACT, 3, -np.ones(ACT), np.ones(ACT), hidden_sizes=[8], lr=1e-2, gamma=0.9, tau=0.5,
-              alpha=0.2, autotune_alpha=False)
-    return RecurrentSAC(sac, OBS + ACT + 1, 3, 8, squash=True, separate_critics=separate, lr=1e-2)
+    cfg = Config(algo="rsac", hidden_sizes=[8], lr=1e-2, gamma=0.9, tau=0.5, context_dim=3, encoder_hidden=8,
+                 context_squash="tanh")
+    box = gym.spaces.Box(-1.0, 1.0, (OBS,)), gym.spaces.Box(-1.0, 1.0, (ACT,))
+    return build(cfg, *box)
+
+
+def seg_losses(agent: RecurrentSAC, t: SegmentBatch):
+    """The batch, its contexts, and the TD target, J_Q and J_π of one update on segments `t`."""
+    b, contexts = segment_batch(t), EncoderContexts(agent, t)
+    target = losses.td_target(agent.nets, b, contexts.actor()[1].detach(), contexts.target_next())
+    loss_q = losses.critic_loss(agent.nets, b, contexts.critic(), target)
+    loss_pi = losses.actor_loss(agent.nets, b, contexts.actor()[0], contexts.critic_detached())[0]
+    return target, loss_q, loss_pi
 
 
 def tensors(seg: SegmentBatch) -> SegmentBatch:
@@ -72,13 +83,12 @@ def test_td_target_along_segments_equals_a_hand_computation(monkeypatch):
     t = tensors(seg)
     # a' = tanh of the actor's mean, log π(a'|·) = the mean of a' (deterministic, so the hand path matches)
     def sample(obs, c):
-        a = torch.tanh(agent.sac.actor(obs, c)[0])
+        a = torch.tanh(agent.nets.actor(obs, c)[0])
         return a, a.sum(-1)
-    monkeypatch.setattr(agent.sac.actor, "sample", sample)
-    c_pi = agent.contexts(agent.actor_encoder, t.seq, t.position)
-    target = agent.td_target(t, c_pi).reshape(2, 3)
+    monkeypatch.setattr(agent.nets.actor, "sample", sample)
+    target = seg_losses(agent, t)[0].reshape(2, 3)
 
-    enc, enc_q = agent.actor_encoder, agent.encoders["critic_target"][0]
+    enc, enc_q = agent.encoders["actor"], agent.encoders["critic_target"]
     for row, (first, steps) in enumerate([(0, [1, 2]), (3, [4, 5, 6])]):
         for k, step in enumerate(steps):
             history = np.concatenate([np.zeros((1, OBS + ACT + 1)), buf.transition[first : step + 1]])
@@ -87,16 +97,15 @@ def test_td_target_along_segments_equals_a_hand_computation(monkeypatch):
                 c_next, cq_next = enc(h)[0].mu[0, -1:], enc_q(h)[0].mu[0, -1:]
                 s_next = torch.as_tensor(buf.next_obs[step : step + 1])
                 a_next, logp = sample(s_next, c_next)
-                q_next = agent.sac.critic_target(s_next, cq_next, a_next).min(0).values
+                q_next = agent.nets.critic_target(s_next, cq_next, a_next).min(0).values
             done = float(buf.terminated[step])
             expected = buf.transition[step, -1] + 0.9 * (1 - done) * (q_next.item() - 0.2 * logp.item())
             assert target[row, k].item() == pytest.approx(expected, abs=1e-5), (row, k)
     assert buf.terminated[2] and not buf.terminated[4:7].any()
 
 
-@pytest.mark.parametrize("separate", [False, True])
-def test_each_loss_reaches_its_own_encoder_only(separate):
-    buf, agent = filled_buffer(), rsac_of(separate)
+def test_each_loss_reaches_its_own_encoder_only():
+    buf, agent = filled_buffer(), rsac_of()
     t = tensors(buf.segments(np.array([0, 3, 5]), length=3, burn_in=10))
     actor_side = list(agent.actor_parameters)
     critic_encoders = list(agent.encoders["critic"].parameters())
@@ -107,14 +116,9 @@ def test_each_loss_reaches_its_own_encoder_only(separate):
     def reached(gs):
         return any(g is not None and g.abs().sum() > 0 for g in gs)
 
-    c_pi = agent.contexts(agent.actor_encoder, t.seq, t.position)
-    loss_q, _ = agent.critic_loss(t, c_pi)
+    _, loss_q, loss_pi = seg_losses(agent, t)
     assert reached(grads(loss_q, critic_encoders)) and not reached(grads(loss_q, actor_side))
-    if separate:  # each critic's encoder gets a gradient of its own
-        for encoder in agent.encoders["critic"]:
-            assert reached(grads(loss_q, list(encoder.parameters())))
-    loss_pi, _, _ = agent.actor_loss(t, c_pi)
-    actor_encoder = list(agent.actor_encoder.parameters())
+    actor_encoder = list(agent.encoders["actor"].parameters())
     # the critics' encoders get nothing from the actor loss (their contexts are inputs only); the critic
     # MLPs appear in it through Q(s, a(θ)), but `update` steps only the actor's side with it
     assert reached(grads(loss_pi, actor_encoder)) and not reached(grads(loss_pi, critic_encoders))
@@ -135,16 +139,12 @@ def test_padding_contributes_nothing_to_either_loss():
     for row in range(2):
         last = seg.position[row, int(seg.valid[row].sum())]
         noisy.seq[row, last + 1 :] = rng.normal(size=noisy.seq[row, last + 1 :].shape)
-    losses = []
+    found = []
     for s in (seg, noisy):
         torch.manual_seed(0)
-        t = tensors(s)
-        c_pi = agent.contexts(agent.actor_encoder, t.seq, t.position)
-        torch.manual_seed(1)
-        loss_q = agent.critic_loss(t, c_pi)[0].item()
-        torch.manual_seed(2)
-        losses.append((loss_q, agent.actor_loss(t, c_pi)[0].item()))
-    assert losses[0] == pytest.approx(losses[1], abs=1e-6)
+        _, loss_q, loss_pi = seg_losses(agent, tensors(s))
+        found.append((loss_q.item(), loss_pi.item()))
+    assert found[0] == pytest.approx(found[1], abs=1e-6)
 
 
 def test_acting_context_equals_the_one_recomputed_from_the_buffer(tiny):
@@ -167,7 +167,7 @@ def test_acting_context_equals_the_one_recomputed_from_the_buffer(tiny):
     steps = np.array([s for s, _ in acted]) - 1  # global step ids (step 1 is id 0)
     seg = tensors(dc.segments(steps % dc.capacity, length=1, burn_in=100))
     with torch.no_grad():
-        recomputed = RecurrentSAC.contexts(model.algorithm.acting_encoder, seg.seq, seg.position)[:, 0].numpy()
+        recomputed = segment_contexts(model.algorithm.encoders["actor"], seg.seq, seg.position)[:, 0].numpy()
     np.testing.assert_allclose(np.array([c for _, c in acted]), recomputed, atol=1e-5)
     assert np.ptp(recomputed, axis=0).max() > 1e-3  # the context depends on the history
 
@@ -175,11 +175,9 @@ def test_acting_context_equals_the_one_recomputed_from_the_buffer(tiny):
 def test_rsac_config_builds_no_d_rl_and_probes_its_actor_encoder(tiny):
     model = Trainer(tiny(algo="rsac", steps=300, update_start=200, segment_batch_size=2, eval_every=300))
     rows = model.learn()
-    assert model.algorithm.rl_buffer is None and model.algorithm.encoder is None
+    assert set(model.algorithm.replay_buffers()) == {"dc"}
     assert rows[-1]["probe_r2"] is not None
-    assert set(model.algorithm.state_dict()) >= {"sac", "rsac_encoders", "q_optimizer", "pi_optimizer"}
-    with pytest.raises(Exception, match="critic_encoder"):
-        Config(algo="rsac")
+    assert set(model.algorithm.state_dict()) == {"sac", "rsac_encoders", "q_optimizer", "pi_optimizer"}
 
 
 def test_a_short_rsac_run_improves_on_the_untrained_policy(tiny):

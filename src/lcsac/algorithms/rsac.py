@@ -36,6 +36,12 @@ def _flat(x: Tensor) -> Tensor:
     return x.flatten(0, 1)
 
 
+def segment_batch(seg: SegmentBatch) -> Batch:
+    """A batch of segments as SAC samples, [B·L], with the mask of the valid steps (contexts: the encoders')."""
+    return Batch(None, _flat(seg.obs), _flat(seg.act), _flat(seg.rew), None, _flat(seg.next_obs),
+                 _flat(seg.terminated), _flat(seg.valid).float())
+
+
 def segment_contexts(encoder: ContextEncoder, seq: Tensor, position: Tensor) -> Tensor:
     """c_{t0} … c_{t0+L} of each segment, [B, L+1, d]: the encoder's outputs at `position`."""
     mu = encoder(seq)[0].mu
@@ -119,12 +125,9 @@ class RecurrentSAC(Algorithm):
 
     def update_segments(self, seg: SegmentBatch) -> dict[str, Tensor]:
         """One SAC step (`losses.update`) on a batch of segments, with the contexts of the encoders."""
-        mask = _flat(seg.valid).float()
-        b = Batch(None, _flat(seg.obs), _flat(seg.act), _flat(seg.rew), None, _flat(seg.next_obs),
-                  _flat(seg.terminated), mask)
-        contexts = EncoderContexts(self, seg)
+        b, contexts = segment_batch(seg), EncoderContexts(self, seg)
         stats = losses.update(self.nets, self.optimizers, b, contexts, self.actor_parameters)
-        stats.update(spread_stats(contexts.actor()[0][mask.bool()], self.encoders["actor"].squash))
+        stats.update(spread_stats(contexts.actor()[0][b.mask.bool()], self.encoders["actor"].squash))
         return stats
 
     @property

@@ -51,7 +51,10 @@ def _infonce_state(cfg: Config, obs_dim: int, act_dim: int) -> nn.Module:
 
 
 def _reward(cfg: Config, obs_dim: int, act_dim: int) -> nn.Module:
-    return RewardDecoder(cfg.context_dim, obs_dim, act_dim)
+    """lcsac's: rewards over the window and 30 steps after it, and each step's change of state (standardised,
+    each dimension's variance floored at 1 % of the mean): docs/decisions.md."""
+    return RewardDecoder(cfg.context_dim, obs_dim, act_dim, decode_horizon=30, beta_state=1.0, state_var_floor=0.01,
+                         standardize_states=True)
 
 
 OBJECTIVES: dict[str, Callable[[Config, int, int], nn.Module]] = {"infonce": _infonce, "infonce-s": _infonce_state,

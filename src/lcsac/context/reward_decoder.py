@@ -47,8 +47,8 @@ class RewardDecoder(nn.Module):
     state_key = "decoder"  # its name in checkpoints
 
     def __init__(self, context_dim: int, obs_dim: int, act_dim: int, hidden: int = 64,
-                 decode_horizon: int = 30, beta_state: float = 1.0, state_var_floor: float = 0.01,
-                 standardize_states: bool = True) -> None:
+                 decode_horizon: int = 1, beta_state: float = 0.0, state_var_floor: float = 0.0,
+                 standardize_states: bool = False) -> None:
         super().__init__()
         self.obs_dim, self.act_dim, self.beta_state = obs_dim, act_dim, beta_state
         self.state_var_floor, self.standardize_states = state_var_floor, standardize_states
