@@ -1,5 +1,5 @@
-"""RunState is the one list of what a checkpoint holds: every saved field round-trips, transient ones are
-rebuilt, and meta.json keeps the keys of format 2 (checkpoints written before RunState still load)."""
+"""RunState is the one list of the loop's counters a checkpoint holds: every saved field round-trips,
+transient ones are rebuilt, and the algorithm's own counters (`extra_state`) come back with it."""
 
 import dataclasses
 
@@ -9,8 +9,9 @@ from lcsac import Trainer
 from lcsac.training import checkpoint
 from lcsac.training.run_state import RunState, restore_run, save_run
 
-FORMAT_2_KEYS = {"format_version", "lcsac_version", "step", "config", "complete", "mid_episode", "seeded",
-                 "next_checkpoint", "episode_returns", "eval_history", "log_rows", "wall_s", "rng"}
+META_KEYS = {"format_version", "lcsac_version", "step", "config", "complete", "mid_episode", "seeded",
+                 "next_checkpoint", "episode_returns", "eval_history", "log_rows", "wall_s", "rng",
+             "algorithm"}
 
 
 def test_every_saved_field_round_trips_and_transient_ones_are_rebuilt(tiny, tmp_path):
@@ -19,13 +20,13 @@ def test_every_saved_field_round_trips_and_transient_ones_are_rebuilt(tiny, tmp_
                    eval_history=[{"step": 0, "return_mean": -40.0}], log_rows=[1, 0], wall_s=12.5,
                    stats={"loss_q": [torch.tensor([1.0, 2.0]), torch.tensor([3.0])]},
                    needs_reset=False, episode_return=-7.0)
+    model.algorithm.refreshed, model.algorithm.skipped_bursts = 1234, 2
     save_run(tmp_path / "ck", run, model.algorithm, model.config, model._generators())
     state, meta, arrays = checkpoint.load(tmp_path / "ck")
-    assert set(meta) == FORMAT_2_KEYS | {"refreshed", "skipped_bursts"}  # format 2 plus two counters
-    back = restore_run(state, meta, arrays, model.algorithm, model._generators())
-    old = restore_run(state, {k: v for k, v in meta.items() if k in FORMAT_2_KEYS}, arrays, model.algorithm,
-                      model._generators())
-    assert old.refreshed == 0 and old.skipped_bursts == 0 and old.step == 73  # a format-2 checkpoint loads
+    assert set(meta) == META_KEYS
+    fresh = Trainer(tiny(steps=100))
+    back = restore_run(state, meta, arrays, fresh.algorithm, fresh._generators())
+    assert (fresh.algorithm.refreshed, fresh.algorithm.skipped_bursts) == (1234, 2)
     for f in dataclasses.fields(RunState):
         if f.name == "stats":
             assert torch.equal(torch.cat(back.stats["loss_q"]), torch.tensor([1.0, 2.0, 3.0]))

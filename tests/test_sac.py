@@ -74,26 +74,26 @@ def test_autotune_alpha_moves_alpha_and_fixed_alpha_does_not():
 
 def test_plain_sac_builds_no_encoder(tiny):
     model = Trainer(tiny(algo="sac"))
-    assert model.algorithm.encoder is None and model.algorithm.context_buffer is None
+    assert set(model.algorithm.replay_buffers()) == {"rl"} and not hasattr(model.algorithm, "encoder")
     assert model.algorithm.context_dim == 0 and model.algorithm.rl_buffer.context.shape[1] == 0
     assert set(model.algorithm.state_dict()) == {"sac", "q_optimizer", "pi_optimizer"}
-    first = model.algorithm.sac.actor.trunk[0]
+    first = model.algorithm.actor.trunk[0]
     assert first.in_features == 2  # the observation only
 
 
 def test_a_burst_of_updates_equals_the_same_updates_one_by_one(tiny):
-    """update_rl(n) draws and gathers all n mini-batches at once, in the order n single updates draw them."""
+    """A burst draws and gathers all n mini-batches at once, in the order n single draws take them."""
     models = [Trainer(tiny(algo="sac", steps=300, update_start=10_000, eval_every=10_000)) for _ in range(2)]
     for model in models:
         model.learn()  # the same seed fills the same buffers
     torch.manual_seed(3)
-    burst = models[0].algorithm.update_rl(4)
+    first, second = (m.algorithm for m in models)
+    burst = [first.sac_update(b) for b in first.batches(4)]
     torch.manual_seed(3)
-    single = [models[1].algorithm.update_rl(1)[0] for _ in range(4)]
+    single = [second.sac_update(next(second.batches(1))) for _ in range(4)]
     for mine, ref in zip(burst, single, strict=True):
         torch.testing.assert_close(mine, ref, atol=1e-6, rtol=0)
-    for p, q in zip(models[0].algorithm.sac.state_dict().values(), models[1].algorithm.sac.state_dict().values(),
-                    strict=True):
+    for p, q in zip(first.nets.state_dict().values(), second.nets.state_dict().values(), strict=True):
         torch.testing.assert_close(p, q, atol=1e-6, rtol=0)
     assert models[0].algorithm.rng.integers(10**9) == models[1].algorithm.rng.integers(10**9)
 

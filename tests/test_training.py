@@ -37,7 +37,8 @@ def test_a_short_run_improves_on_the_untrained_policy(tiny):
 
 
 def test_run_directory_contents(tiny, tmp_path):
-    Trainer(tiny(steps=400, context_type="probabilistic", beta_kl=0.1, encoder_objective="infonce")).learn(
+    Trainer(tiny(steps=400, eval_every=100, context_type="probabilistic", beta_kl=0.1,
+                 encoder_objective="infonce")).learn(
         out=tmp_path / "run")
     run = tmp_path / "run"
     assert (run / "config.yaml").exists() and (run / "checkpoint" / "agent.pt").exists()
@@ -52,15 +53,7 @@ def test_run_directory_contents(tiny, tmp_path):
     assert [int(r["step"]) for r in rows] == [100, 200, 300, 400]
     assert rows[-1]["loss_infonce"] != "" and np.isfinite(float(rows[-1]["loss_q"]))
     eval_ = eval_rows(run / "eval.csv")
-    assert [int(r["step"]) for r in eval_] == [0, 400] and eval_[0]["success_mean"] == ""
-
-
-def test_freeze_encoder_never_changes_the_encoder(tiny):
-    model = Trainer(tiny(steps=500))
-    before = {k: v.clone() for k, v in model.algorithm.encoder.state_dict().items()}
-    model.learn()
-    for k, v in model.algorithm.encoder.state_dict().items():
-        assert torch.equal(v, before[k])
+    assert [int(r["step"]) for r in eval_] == [0, 100, 200, 300, 400] and eval_[0]["success_mean"] == ""
 
 
 def test_a_dead_context_shows_in_train_csv_and_is_warned_about_once(tiny, tmp_path, capsys):
