@@ -17,9 +17,9 @@ from pathlib import Path
 
 import numpy as np
 
-from lcsac.training import run_dir as run_files
 from lcsac.experiments.plotting import read_eval
 from lcsac.experiments.suite_targets import ORACLE, SAC, gather
+from lcsac.training import run_dir as run_files
 
 POINTS = {"25%": (0.2, 0.3), "50%": (0.45, 0.55), "last 10%": (0.9, 1.0)}  # shares of the run's last step
 

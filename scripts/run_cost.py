@@ -2,7 +2,7 @@
 
     python scripts/run_cost.py RUN [RUN ...] [--baseline SAC_RUN]
 
-train.csv has a row every `log_every` steps whose `steps_per_s` is cumulative (env steps over the run's
+train.csv has a row every `Config.log_every` steps whose `steps_per_s` is cumulative (env steps over the run's
 wall seconds so far), so row i's interval took step_i / sps_i − step_(i−1) / sps_(i−1) seconds. The trainer
 runs an encoder burst (and its refresh of D_rl) at every `context_update_every`-th step before that step's
 row is written, and evaluates after it, so an evaluation's time lands in the next row. A *plain* row holds
@@ -20,9 +20,9 @@ from pathlib import Path
 
 import numpy as np
 
-from lcsac.training import run_dir as run_files
-from lcsac.config import Config
+from lcsac.config import ALGORITHMS, Config
 from lcsac.experiments.plotting import read_eval
+from lcsac.training import run_dir as run_files
 
 
 def row_seconds(train_csv: Path) -> tuple[np.ndarray, np.ndarray]:
@@ -36,11 +36,12 @@ def breakdown(run: Path) -> dict:
     missing = [name for name in (run_files.CONFIG, run_files.TRAIN, run_files.EVAL) if not (run / name).exists()]
     if missing:
         raise SystemExit(f"{run}: no {', '.join(missing)} (not a run directory written by lcsac train?)")
-    config = Config.from_yaml(run / run_files.CONFIG, saved=True)
+    config = Config.from_yaml(run / run_files.CONFIG)
     steps, seconds = row_seconds(run / run_files.TRAIN)
     every = config.log_every
     after_eval = np.isin(steps - every, read_eval(run / run_files.EVAL, "step")[0])
-    bursts = (steps % config.context_update_every == 0) & config.uses_context & (steps > config.update_start)
+    encoder_bursts = hasattr(ALGORITHMS[config.algo], "encoder_burst")  # LC-SAC trains its encoder in bursts
+    bursts = (steps % config.context_update_every == 0) & encoder_bursts & (steps > config.update_start)
     start = steps <= config.update_start + every  # random acting, then the row of the warm-up burst
     plain = ~(after_eval | bursts | start)
     median = float(np.median(seconds[plain]))

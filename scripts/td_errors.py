@@ -17,7 +17,8 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from lcsac.training.trainer import LCSAC
+from lcsac import Trainer
+from lcsac.algorithms import losses
 
 OFFSETS = [(0, 1), (1, 20), (20, 100), (100, 400), (400, 10**9)]
 
@@ -25,30 +26,31 @@ OFFSETS = [(0, 1), (1, 20), (20, 100), (100, 400), (400, 10**9)]
 def td_errors(agent, b, next_context: np.ndarray) -> np.ndarray:
     """(Q_i − y)² averaged over the twin critics, per transition of the D_rl batch `b`, with y's context
     `next_context` (its mean over a batch is train.csv's loss_q)."""
-    t = agent._tensor
+    t = agent.tensor
+    batch = losses.Batch(t(b.context), t(b.obs), t(b.act), t(b.rew), t(next_context), t(b.next_obs), t(b.terminated))
     with torch.no_grad():
-        target = agent.sac.td_target(t(b.rew), t(b.next_obs), t(next_context), t(b.terminated))
-        q = agent.sac.critic(t(b.obs), t(b.context), t(b.act))
+        target = losses.td_target(agent.nets, batch, batch.next_context, batch.next_context)
+        q = agent.nets.critic(batch.obs, batch.context, batch.act)
     return ((q - target) ** 2).mean(0).cpu().numpy().ravel()
 
 
 def report(run: Path, recent: int, samples: int) -> None:
-    model = LCSAC.load(run, resume=True)
-    agent = model.agent
+    model = Trainer.load(run, resume=True)
+    agent = model.algorithm
     n = len(agent.rl_buffer)
     slots = np.random.default_rng(0).integers(max(0, n - recent), n, samples)
     b = agent.rl_buffer.batch(slots)
     stored = td_errors(agent, b, b.next_context)
-    trained = agent.config.bootstrap_context if agent.context_buffer is not None else "next"
-    marks = {"next": (" (trained)", ""), "current": ("", " (trained)"),
-             "start": (" (trained after step 0)", " (trained at step 0)")}[trained]
+    dc = agent.replay_buffers().get("dc")  # D_c, where an episode's steps are numbered (LC-SAC)
+    trained = agent.config.bootstrap_context if dc is not None else "next"
+    marks = {"next": (" (trained)", ""), "start": (" (trained after step 0)", " (trained at step 0)")}[trained]
     with_next, with_current = "with c'" + marks[0], "with c" + marks[1]
     print(f"{run}: step {model.step}, mean squared TD error {with_next} {stored.mean():.2f} "
           f"(median {np.median(stored):.2f})")
-    if agent.context_buffer is None:
+    if dc is None:
         return
     same = td_errors(agent, b, b.context)
-    offset = agent.context_buffer.offset[slots]
+    offset = dc.offset[slots]
     print(f"  {with_current} in place of c': {same.mean():.2f}")
     print(f"  episode steps | transitions | {with_next} | share of that error | {with_current}")
     for lo, hi in OFFSETS:

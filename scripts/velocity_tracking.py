@@ -16,14 +16,14 @@ from pathlib import Path
 import numpy as np
 import torch
 
+from lcsac import Trainer
 from lcsac.evaluation import rollout
-from lcsac.training.trainer import LCSAC
 
 
 def tracking(run: Path, episodes: int) -> dict:
     """Targets, mean velocities, their slope and correlation, and the return over `episodes` episodes of the
     run's policy on its own evaluation env."""
-    model = LCSAC.load(run)
+    model = Trainer.load(run)
     played = rollout.run_episodes(model.policy(), model.eval_env, episodes)
     if not played[0].tasks or "x_velocity" not in played[0].infos[-1]:
         raise SystemExit(f"{run}: not a target-velocity task (no hidden task or no x_velocity in info)")

@@ -8,6 +8,7 @@ import pytest
 import test_targets  # its run(): a hand-made <env>/<variant>/seed<k>/eval.csv
 import torch
 
+from lcsac.algorithms import losses
 from lcsac.cli import main
 from lcsac.training.trainer import Trainer
 
@@ -55,7 +56,7 @@ def test_run_cost_splits_a_runs_wall_time_into_plain_steps_bursts_and_evaluation
     rows.insert(0, "step,context_std,steps_per_s")
     (tmp_path / "train.csv").write_text("\n".join(rows) + "\n")
     (tmp_path / "eval.csv").write_text("step,return_mean\n0,1\n10000,2\n20000,3\n")
-    (tmp_path / "config.yaml").write_text("algo: lcsac\nlog_every: 1000\nupdate_start: 2000\n"
+    (tmp_path / "config.yaml").write_text("algo: lcsac\neval_every: 10000\nupdate_start: 2000\n"
                                           "context_update_every: 5000\n")
     part = script("run_cost").breakdown(tmp_path)
     assert part["steps"] == 20000 and part["total"] == pytest.approx(sum(seconds.values()))
@@ -98,14 +99,16 @@ def test_td_errors_average_to_the_critic_loss_and_its_rows_cover_the_sample(tmp_
     torch.manual_seed(0)  # the same a' ~ π(·|s', c') for both
     per_transition = module.td_errors(agent, b, b.next_context)
     torch.manual_seed(0)
-    t = agent._tensor
-    loss = agent.sac.critic_loss(t(b.obs), t(b.context), t(b.act), t(b.rew), t(b.next_obs), t(b.next_context),
-                                 t(b.terminated))
+    t = agent.tensor
+    batch = losses.Batch(t(b.context), t(b.obs), t(b.act), t(b.rew), t(b.next_context), t(b.next_obs),
+                         t(b.terminated))
+    with torch.no_grad():
+        target = losses.td_target(agent.nets, batch, batch.next_context, batch.next_context)
+        loss = losses.critic_loss(agent.nets, batch, batch.context, target)
     assert per_transition.shape == (64,) and per_transition.mean() == pytest.approx(loss.item(), rel=1e-5)
     module.report(run, recent=200, samples=50)
     out = capsys.readouterr().out
-    trained = {"next": "with c' (trained)", "current": "with c (trained)",
-               "start": "with c (trained at step 0)"}[agent.config.bootstrap_context]
+    trained = {"next": "with c' (trained)", "start": "with c (trained at step 0)"}[agent.config.bootstrap_context]
     assert trained in out
     rows = [line.split(" | ") for line in out.splitlines() if line[:3].strip()[:1].isdigit()]
     assert [r[0].strip() for r in rows] == ["0-0", "1-19"] and sum(int(r[1]) for r in rows) == 50

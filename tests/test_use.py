@@ -204,6 +204,8 @@ class _ActsOnItsContext:
     """An agent whose action is its context, which is 0 on the first step and the obs after it."""
 
     class _History:
+        probed = False  # a probe would need a hidden task of its own
+
         def reset(self):
             return np.zeros(1, np.float32)
 
