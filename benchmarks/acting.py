@@ -13,7 +13,7 @@ import time
 import numpy as np
 import torch
 
-from lcsac import LCSAC, Config
+from lcsac import Config, Trainer
 
 
 def per_step_ms(fn, steps: int) -> float:
@@ -25,10 +25,10 @@ def per_step_ms(fn, steps: int) -> float:
     return (time.perf_counter() - began) / steps * 1e3
 
 
-def time_mode(env_id: str, mode: str, steps: int, threads: int) -> dict[str, float]:
-    model = LCSAC(Config.from_dict({"preset": "paper", "env": env_id, "steps": 1, "threads": threads,
-                                    "context_mode": mode}))  # the paper's LSTM 128, as the README's figures
-    agent, history = model.agent, model.agent.history(training=True)
+def time_mode(env_id: str, algo: str, steps: int, threads: int) -> dict[str, float]:
+    """LC-SAC's window of contexts in flight, or rsac's carried LSTM state, with the paper's LSTM of 128."""
+    model = Trainer(Config.from_dict({"preset": "paper", "algo": algo, "env": env_id, "steps": 1, "threads": threads}))
+    agent, history = model.algorithm, model.algorithm.history(training=True)
     obs = model.env.observation_space.sample().astype(np.float32)
     act = model.env.action_space.sample()
     context = history.reset()
@@ -45,8 +45,8 @@ def main() -> None:
     parser.add_argument("--threads", type=int, default=1)
     args = parser.parse_args()
     print(f"{args.env}, {args.threads} thread(s), ms per env step (best of 3)")
-    for mode in ("window", "episode"):
-        t = time_mode(args.env, mode, args.steps, args.threads)
+    for algo, mode in (("lcsac", "window"), ("rsac", "episode")):
+        t = time_mode(args.env, algo, args.steps, args.threads)
         print(f"  {mode:8} context {t['context']:.3f}  policy {t['policy']:.3f}  context + policy {t['both']:.3f}")
 
 

@@ -20,20 +20,11 @@ import time
 RUNS = {
     "sac": {"algo": "sac"},
     "lcsac": {"algo": "lcsac"},
-    "lcsac-no-state": {"algo": "lcsac", "beta_state": 0.0},  # the defaults before the state decoder
-    # the defaults before the standardized state targets and the LayerNorm critic
-    "lcsac-raw-no-ln": {"algo": "lcsac", "state_targets": "raw", "critic_layer_norm": "false"},
-    "lcsac-no-ln": {"algo": "lcsac", "critic_layer_norm": "false"},  # today's defaults less the LayerNorm critic
-    # the default critic until screen 9 (LayerNorm after every hidden layer), and that with a tuned α
-    "lcsac-ln-all": {"algo": "lcsac", "critic_layer_norm": "true"},
-    "lcsac-ln-autotune": {"algo": "lcsac", "critic_layer_norm": "true", "autotune_alpha": True},
+    "lcsac-no-ln": {"algo": "lcsac", "critic_layer_norm": "none"},  # the defaults less the LayerNorm critic
+    "sac-ln": {"algo": "sac", "critic_layer_norm": "first"},  # SAC with LC-SAC's critic
     "lcsac-paper": {"algo": "lcsac", "preset": "paper"},
-    # screens/cost_levers.yaml's levers on the encoder's share: half the updates per burst, half the windows
-    "lcsac-updates-0.05": {"algo": "lcsac", "context_updates_per_step": 0.05},
-    "lcsac-batch-64": {"algo": "lcsac", "context_batch_size": 64},
-    "lcsac-both": {"algo": "lcsac", "context_updates_per_step": 0.05, "context_batch_size": 64},
+    "lcsac-updates-0.05": {"algo": "lcsac", "context_updates_per_step": 0.05},  # half the encoder's updates
     "rsac": {"algo": "rsac"},
-    "rsac-separate": {"algo": "rsac", "critic_encoder": "separate"},
 }
 
 
@@ -57,11 +48,11 @@ def check_window(runs: dict[str, dict], start: int, steps: int) -> str | None:
 def started(env: str, fields: dict, start: int, threads: int, steps: int):
     """A model trained through `start` random steps and its first updates (the encoder warm-up burst and a
     SAC burst), evaluation off, set to go on to `start + steps`: the benchmarks' common start."""
-    from lcsac import LCSAC, Config
+    from lcsac import Config, Trainer
 
     cfg = Config.from_dict({**fields, "env": env, "steps": start, "seed": 0, "threads": threads,
                             "update_start": start, "eval_every": 10**9, "eval_episodes": 1})
-    model = LCSAC(cfg)
+    model = Trainer(cfg)
     model.learn(progress=False)
     model.config = cfg.replace(steps=start + steps)
     return model

@@ -3,9 +3,9 @@
     python benchmarks/cost_breakdown.py [--env lcsac/PointDynamics-v0] [--steps 5000] [--start 2000]
                                         [--set KEY=VALUE ...]
 
-Each configuration (SAC, LC-SAC with its defaults, with every critic layer normed, without LayerNorm) trains
+Each configuration (SAC, LC-SAC with its defaults, LC-SAC without LayerNorm, SAC with it) trains
 in a fresh child process from `--start` random steps to `--start + --steps`, as in `context_cost.py`, one thread, with
-the agent's parts wrapped in timers: the SAC updates (`update_rl`), the encoder updates, the refresh of
+the algorithm's parts wrapped in timers: the SAC updates (`sac_update`), the encoder updates, the refresh of
 D_rl's contexts, the context in hand (`ContextHistory.push`, `refresh`), and the rest (acting, the env,
 the buffers). Times are CPU time of the process (`time.process_time`), so that other work on the machine
 changes them less than wall time; read them as shares and ratios, each within one invocation.
@@ -22,7 +22,7 @@ import time
 
 from context_cost import RUNS, check_window, started  # the same runs and the same start as context_cost.py
 
-DEFAULT_RUNS = ("sac", "lcsac", "lcsac-ln-all", "lcsac-no-ln")
+DEFAULT_RUNS = ("sac", "lcsac", "lcsac-no-ln", "sac-ln")
 PARTS = ("sac updates", "encoder updates", "refresh D_rl", "context in hand", "rest")
 
 
@@ -41,13 +41,20 @@ def breakdown(env: str, fields: dict, start: int, steps: int) -> dict[str, float
     """CPU seconds of each part over `steps` env steps after `start` random ones (learning on)."""
     model = started(env, fields, start, 1, steps)  # the random steps and the first bursts: untimed
     totals: dict[str, float] = collections.defaultdict(float)
-    agent, history = model.agent, model.history
-    agent.update_rl = timed(totals, "sac updates", agent.update_rl)
-    agent.update_encoder = timed(totals, "encoder updates", agent.update_encoder)
-    agent.refresh_contexts = timed(totals, "refresh D_rl", agent.refresh_contexts)
-    if history is not None:
-        history.push = timed(totals, "context in hand", history.push)
-        history.refresh = timed(totals, "context in hand", history.refresh)
+    from lcsac.algorithms import lcsac
+
+    algorithm, history = model.algorithm, model.history
+    if hasattr(algorithm, "sac_update"):  # the mini-batches' draw and gather count with the updates
+        algorithm.sac_update = timed(totals, "sac updates", algorithm.sac_update)
+        rl = algorithm.rl_buffer
+        rl.sample_slots, rl.batch = (timed(totals, "sac updates", f) for f in (rl.sample_slots, rl.batch))
+    else:  # rsac
+        algorithm.update_segments = timed(totals, "sac updates", algorithm.update_segments)
+    if hasattr(algorithm, "update_encoder"):
+        algorithm.update_encoder = timed(totals, "encoder updates", algorithm.update_encoder)
+        lcsac.refresh_contexts = timed(totals, "refresh D_rl", lcsac.refresh_contexts)
+    history.push = timed(totals, "context in hand", history.push)
+    history.refresh = timed(totals, "context in hand", history.refresh)
     began = time.process_time()
     model.learn(progress=False)
     totals["rest"] = time.process_time() - began - sum(totals.values())

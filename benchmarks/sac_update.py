@@ -19,15 +19,23 @@ import time
 import numpy as np
 import torch
 
-from lcsac.ops import kernels
+from lcsac.algorithms import losses
 from lcsac.algorithms.fused import FusedUpdate
-from lcsac.algorithms.networks import LAYER_NORM_CHOICES, SAC, Batch
+from lcsac.algorithms.losses import Batch, Optimizers
+from lcsac.algorithms.networks import LAYER_NORM_CHOICES, SACNetworks
+from lcsac.ops import kernels
 
 
-def make_sac(layer_norm: str = "none") -> SAC:
+def make_sac(layer_norm: str = "none") -> tuple[SACNetworks, Optimizers]:
     torch.manual_seed(0)
-    return SAC(17, 6, 0, -np.ones(6), np.ones(6), hidden_sizes=[256, 256], lr=3e-4, gamma=0.99, tau=0.005,
-               alpha=0.2, autotune_alpha=False, critic_layer_norm=layer_norm)
+    nets = SACNetworks(17, 6, 0, -np.ones(6), np.ones(6), hidden_sizes=[256, 256], gamma=0.99, tau=0.005,
+                       alpha=0.2, autotune_alpha=False, critic_layer_norm=layer_norm)
+    return nets, Optimizers.adam(nets, 3e-4)
+
+
+def readable(nets: SACNetworks, optimizers: Optimizers):
+    """`losses.update` on stored (here empty) contexts: the reference the fused step must equal."""
+    return lambda b: losses.update(nets, optimizers, b, losses.StoredContexts(b), list(nets.actor.parameters()))
 
 
 def time_updates(update, batch: Batch, steps: int, public: bool = False) -> float:
@@ -56,12 +64,12 @@ def main() -> None:
     batch = Batch(torch.zeros(n, 0), torch.randn(n, 17, generator=g), torch.rand(n, 6, generator=g) * 2 - 1,
                   torch.randn(n, generator=g), torch.zeros(n, 0), torch.randn(n, 17, generator=g), torch.zeros(n))
     if args.compare_norms:
-        runs = {f"fused, LayerNorm {norm}": (FusedUpdate(make_sac(norm)), False) for norm in ("none", "first", "all")}
+        runs = {f"fused, LayerNorm {norm}": (FusedUpdate(*make_sac(norm)), False) for norm in ("none", "first", "all")}
     else:
         fused_sac, public_sac, autograd_sac = (make_sac(args.critic_layer_norm) for _ in range(3))
-        runs = {"fused (private kernels)": (FusedUpdate(fused_sac), False),
-                "fused (public fallbacks)": (FusedUpdate(public_sac), True),
-                "autograd SAC.update": (autograd_sac.update, False)}
+        runs = {"fused (private kernels)": (FusedUpdate(*fused_sac), False),
+                "fused (public fallbacks)": (FusedUpdate(*public_sac), True),
+                "autograd losses.update": (readable(*autograd_sac), False)}
     best = {name: float("inf") for name in runs}
     for _ in range(args.rounds):
         for name, (update, public) in runs.items():

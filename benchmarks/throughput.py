@@ -4,8 +4,9 @@
 
 One invocation times, on HalfCheetah-v5 with identical settings (MLPs 2x256, batch 256, one SAC update per
 env step on average, fixed alpha 0.2, the same number of steps after learning starts):
-  (a) lcsac SAC (its default fused update; also with compile=true, and the readable autograd update),
-  (b) lcsac LC-SAC at the paper's defaults (one encoder update per env step on average),
+  (a) lcsac SAC (its fused update; `benchmarks/sac_update.py` times it against the readable one),
+  (b) lcsac LC-SAC at the paper's defaults (one encoder update per env step on average, on batches of 256
+      windows, the SAC batch here),
   (c) Stable-Baselines3 SAC, (d) a plain CleanRL-style PyTorch SAC written below as the reference.
 Each run is a fresh child process (so peak memory is its own); runs alternate, `--repeats` times each, and
 the best is reported. It also prints the FLOPs of one update and its floor: the time of the matrix products
@@ -26,7 +27,7 @@ HIDDEN, BATCH, ENV_ID, ALPHA = 256, 256, "HalfCheetah-v5", 0.2
 
 # ---------------------------------------------------------------------- the four implementations
 def run_lcsac(algo: str, start: int, steps: int, threads: int, **overrides) -> dict:
-    from lcsac import LCSAC, Config
+    from lcsac import Config, Trainer
 
     # LC-SAC rows: the paper's encoder (InfoNCE, LSTM 128, one update per env step, in bursts short enough to
     # fall in the timed window), with the bounded head so that nothing diverges while it is timed.
@@ -34,10 +35,10 @@ def run_lcsac(algo: str, start: int, steps: int, threads: int, **overrides) -> d
                             "steps": start, "seed": 0, "threads": threads, "batch_size": BATCH,
                             "hidden_sizes": [HIDDEN, HIDDEN], "alpha": ALPHA, "update_start": start,
                             "eval_every": 10**9, "eval_episodes": 1, "buffer_size": start + steps,
-                            "context_batch_size": 128, "context_update_every": 50, **overrides})
-    model = LCSAC(cfg)
+                            "context_update_every": 50, **overrides})
+    model = Trainer(cfg)
     began = time.perf_counter()
-    model.learn(progress=False)  # random actions up to learning start, then the first burst (and compile)
+    model.learn(progress=False)  # random actions up to learning start, then the first burst
     warmup = time.perf_counter() - began
     model.config = cfg.replace(steps=start + steps)
     began = time.perf_counter()
@@ -159,18 +160,18 @@ def time_encoder_update(threads: int, updates: int = 30, rounds: int = 3, with_f
     import numpy as np
     import torch
 
-    from lcsac import LCSAC, Config
+    from lcsac import Config, Trainer
 
-    model = LCSAC(Config.from_dict({"preset": "paper", "env": ENV_ID, "steps": 1, "threads": threads,
-                                    "buffer_size": 5000, **overrides}))
+    model = Trainer(Config.from_dict({"preset": "paper", "env": ENV_ID, "steps": 1, "threads": threads,
+                                      "buffer_size": 5000, **overrides}))
     torch.set_num_threads(threads)
-    agent, rng = model.agent, np.random.default_rng(0)
+    agent, rng = model.algorithm, np.random.default_rng(0)
     obs_dim, act_dim = agent.obs_dim, agent.act_dim
     for t in range(5000):
         agent.context_buffer.add(rng.standard_normal(obs_dim), rng.uniform(-1, 1, act_dim), rng.standard_normal(),
                                  rng.standard_normal(obs_dim), False, t % 1000 == 999)
     lstm = agent.encoder.lstm
-    x = torch.randn(agent.config.context_batch_size, agent.config.window, lstm.input_size, requires_grad=True)
+    x = torch.randn(agent.config.batch_size, agent.config.window, lstm.input_size, requires_grad=True)
 
     def lstm_step():  # what the update asks of the LSTM: outputs, then gradients from the last step's
         h, _ = lstm(x)
@@ -287,11 +288,7 @@ def floor_seconds(gemms: list[Gemm], threads: int, repeats: int = 200) -> float:
 # ---------------------------------------------------------------------- the table
 RUNS = {  # name: (function, args, keyword overrides, what it is)
     "lcsac-sac": (run_lcsac, ("sac",), {}, "lcsac SAC, fused update (the default)"),
-    "lcsac-sac-compiled": (run_lcsac, ("sac",), {"compile": True}, "the same with compile=true"),
-    "lcsac-sac-autograd": (run_lcsac, ("sac",), {"sac_update": "autograd"}, "readable autograd update"),
     "lcsac": (run_lcsac, ("lcsac",), {}, "LC-SAC at the paper's defaults"),
-    "lcsac-bf16-encoder": (run_lcsac, ("lcsac",), {"encoder_precision": "bfloat16"},
-                           "LC-SAC with encoder_precision=bfloat16"),
     "sb3": (run_sb3, (), {}, "Stable-Baselines3 SAC"),
     "cleanrl": (run_cleanrl, (), {}, "CleanRL-style reference"),
 }
@@ -333,7 +330,7 @@ def main() -> None:
     print(f"its {len(need)} matrix products, each timed alone at its shape: {floor_s * 1e3:.2f} ms = "
           f"{gemm_flops(need) / floor_s / 1e9:.0f} GFLOP/s -> floor {floor:.0f} SAC updates/s")
     base = best.get("sb3")
-    print("warm-up: the untimed random steps and first update burst, where compile=true compiles")
+    print("warm-up: the untimed random steps and the first update burst")
     print(f"{'implementation':20} {'env steps/s':>12} {'updates/s':>10} {'of floor':>9} {'peak MiB':>9} "
           f"{'vs SB3':>7} {'warm-up s':>10}")
     for name in names:
@@ -353,11 +350,6 @@ def main() -> None:
           f"alone {enc['lstm_floor'] * 1e3:.2f} ms ({enc['lstm_floor'] / enc['lstm']:.0%}); everything else "
           f"(sampling, input Linear, heads, InfoNCE, Adam): {rest * 1e3:.2f} ms for {rest_floor * 1e3:.2f} ms "
           "of products")
-    with concurrent.futures.ProcessPoolExecutor(max_workers=1, mp_context=ctx) as pool:
-        bf16_s = pool.submit(time_encoder_update, args.threads, with_floor=False,
-                             encoder_precision="bfloat16").result()["update"]
-    print(f"with encoder_precision=bfloat16 it takes {bf16_s * 1e3:.2f} ms ({enc['update'] / bf16_s:.2f}x faster; "
-          "bfloat16 products, so not comparable with the float32 floor)")
     if "lcsac" in best and "lcsac-sac" in best:
         cost = best["lcsac-sac"]["steps_per_s"] / best["lcsac"]["steps_per_s"]
         print(f"LC-SAC costs {cost:.2f}x lcsac SAC per env step (one encoder update per step on average)")

@@ -25,7 +25,7 @@ MODELS = {  # name: (config fields, what is timed)
     "SAC": ({"algo": "sac"}, "sac"),
     "SAC, LayerNorm critic": ({"algo": "sac", "critic_layer_norm": "first"}, "sac"),
     "LC-SAC": ({"algo": "lcsac"}, "sac"),
-    "LC-SAC, plain critic": ({"algo": "lcsac", "critic_layer_norm": "false"}, "sac"),
+    "LC-SAC, plain critic": ({"algo": "lcsac", "critic_layer_norm": "none"}, "sac"),
 }
 
 
@@ -42,7 +42,7 @@ def main() -> None:
     for fields, _ in MODELS.values():
         key = str(sorted(fields.items()))
         if key not in agents:
-            agents[key] = started(args.env, fields, 2000, 1, 5000).agent
+            agents[key] = started(args.env, fields, 2000, 1, 5000).algorithm
     rounds: dict[str, list[float]] = {name: [] for name in MODELS}
     for _ in range(args.rounds):
         for name, (fields, timed) in MODELS.items():
@@ -51,8 +51,9 @@ def main() -> None:
             if timed == "encoder":
                 for _ in range(args.updates):
                     agent.update_encoder()
-            else:
-                agent.update_rl(args.updates)
+            else:  # a burst: its mini-batches drawn at once, then the updates
+                for batch in agent.batches(args.updates):
+                    agent.sac_update(batch)
             rounds[name].append(1e3 * (time.process_time() - began) / args.updates)
     print(f"{args.env}: CPU ms per update, one thread, {args.rounds} interleaved rounds of {args.updates}")
     for name, times in rounds.items():
