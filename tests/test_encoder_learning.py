@@ -100,7 +100,7 @@ def test_the_presquash_penalty_holds_the_context_off_tanh_s_flat_ends_without_sh
         agents[beta] = agent = predictable_agent(**fields)
         losses, _ = run(agent, 300)
         windows = agent.context_buffer.sample_windows(256, np.random.default_rng(5), agent.config.window,
-                                                      agent.objective.ahead, "window")
+                                                      agent.objective.ahead)
         with torch.no_grad():
             mu = _anchor_contexts(agent, windows).mu
         result[beta] = (mu.abs() > 0.99).float().mean().item(), mu.std(0).mean().item(), np.mean(losses[-10:])

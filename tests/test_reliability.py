@@ -164,15 +164,15 @@ def test_eval_of_a_run_stopped_early_says_so(tiny, tmp_path, capsys):
 
 def test_nan_loss_stops_the_run(tiny, tmp_path):
     model = Trainer(tiny(steps=1000, checkpoint_every=200, update_start=100))
-    real = model.algorithm.update_rl
+    real = model.algorithm.sac_update
 
-    def poisoned(updates):
-        stats = real(updates)
+    def poisoned(batch):
+        stats = real(batch)
         if model.step >= 450:
-            stats[-1]["loss_q"] = torch.tensor(float("nan"))
+            stats["loss_q"] = torch.tensor(float("nan"))
         return stats
 
-    model.algorithm.update_rl = poisoned
+    model.algorithm.sac_update = poisoned
     with pytest.raises(TrainingError, match=r"step 450: non-finite loss_q"):
         model.learn(out=tmp_path / "run")
     assert checkpoint.load(tmp_path / "run" / "checkpoint")[1]["step"] == 400

@@ -212,6 +212,8 @@ class Trainer:
 
     def _collect(self, burst: list[dict[str, torch.Tensor]]) -> None:
         """Keep a burst's statistics for train.csv; one host sync per burst checks they are finite."""
+        if not burst:
+            return
         stacked = {key: torch.stack([u[key] for u in burst]) for key in burst[0]}
         finite = torch.stack([v.isfinite().all() for v in stacked.values()]).cpu().numpy()
         if not finite.all():
