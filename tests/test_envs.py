@@ -100,6 +100,7 @@ def _goals_of(env_id: str) -> list:
     return out
 
 
+@pytest.mark.slow
 def test_the_same_task_seed_gives_the_same_tasks_in_a_fresh_process(push10):
     here = _goals_of("metaworld/push-v3-4?task_seed=5")
     code = ("import json, sys; sys.path.insert(0, 'tests'); from test_envs import _goals_of; "

@@ -79,6 +79,7 @@ def tiny_grid(tmp_path: Path) -> Path:
     return path
 
 
+@pytest.mark.slow
 def test_local_runner_completes_skips_and_resumes(tmp_path, capsys):
     grid, out = tiny_grid(tmp_path), tmp_path / "results"
     # one run interrupted the way Ctrl-C does it: stopped at an episode end with a checkpoint
@@ -126,6 +127,7 @@ def test_local_runner_completes_skips_and_resumes(tmp_path, capsys):
     assert set(plotting.collect(out)["lcsac_PointGoal-v0"]) == {"SAC", "LC-SAC"}
 
 
+@pytest.mark.slow
 def test_a_grid_whose_steps_grow_extends_its_complete_runs_to_what_a_longer_run_gives(tmp_path, capsys):
     grid, out, longer = tiny_grid(tmp_path), tmp_path / "results", tmp_path / "longer"
     spec = yaml.safe_load(grid.read_text())
@@ -234,6 +236,7 @@ def eval_rows(path: Path) -> list[dict]:
     return [{k: v for k, v in row.items() if k != "wall_s"} for row in csv.DictReader(path.open())]
 
 
+@pytest.mark.slow
 def test_the_ray_backend_writes_the_same_run_directories(tmp_path, capsys):
     pytest.importorskip("ray")
     grid = tiny_grid(tmp_path)

@@ -184,6 +184,7 @@ def test_warmup_burst_runs_once_at_update_start_before_any_sac_update(tiny):
     assert [c for c in calls if c[0] == "encoder"] == [("encoder", 200)] * 7  # and never again
 
 
+@pytest.mark.slow
 def test_a_short_run_with_the_defaults_carries_the_goal_far_better_than_a_frozen_encoder():
     """10,000 steps of the defaults, networks included, against the same with the encoder frozen (PointGoal).
     Measured with today's first-layer LayerNorm critic, 2 threads: probe_r2 0.84 against 0.46 and return

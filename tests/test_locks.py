@@ -41,6 +41,7 @@ def dead_pid() -> int:
     return proc.pid
 
 
+@pytest.mark.slow
 def test_a_second_writer_exits_2_naming_the_first_and_writes_nothing(tmp_path):
     run = tmp_path / "run"
     first = subprocess.Popen([*CLI, "train", "--algo", "sac", "--steps", "100000", *SMALL, "--out", str(run)],
@@ -118,6 +119,7 @@ def grid(tmp_path: Path, steps: int = 400) -> Path:
     return path
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("backend", ["local", "ray"])
 def test_a_failing_run_does_not_stop_the_grid_and_a_rerun_retries_only_it(backend, tmp_path, capsys):
     if backend == "ray":
@@ -236,6 +238,7 @@ def start_sac_grid(tmp_path, name: str, seeds: int, steps: int, eval_every: int,
     return runner, args, out, run
 
 
+@pytest.mark.slow
 def test_a_killed_grid_worker_is_reported_and_the_rerun_resumes_it(tmp_path):
     """SIGKILL the worker that holds a run's lock: the runner says which run was lost and exits 1 instead
     of a traceback; run again, the run resumes (the dead worker's lock is taken over)."""
@@ -253,6 +256,7 @@ def test_a_killed_grid_worker_is_reported_and_the_rerun_resumes_it(tmp_path):
     assert json.loads(again.stdout.splitlines()[-1])["resumed"] == 1
 
 
+@pytest.mark.slow
 def test_ctrl_c_stops_the_grid_with_checkpoints_and_the_rerun_resumes(tmp_path):
     """SIGINT to the runner (the terminal's Ctrl-C reaches it alone: workers leave its process group): runs
     not started are cancelled, the run in progress checkpoints at an episode end, exit 130; run again,

@@ -37,6 +37,7 @@ def final_parameters(run):
     return state["agent"]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("algo", ["lcsac", "rsac"])
 def test_sigkill_after_a_checkpoint_then_resume_equals_a_straight_run(algo, tmp_path):
     straight, killed = tmp_path / "straight", tmp_path / "killed"

@@ -180,6 +180,7 @@ def test_rsac_config_builds_no_d_rl_and_probes_its_actor_encoder(tiny):
     assert set(model.algorithm.state_dict()) == {"sac", "rsac_encoders", "q_optimizer", "pi_optimizer"}
 
 
+@pytest.mark.slow
 def test_a_short_rsac_run_improves_on_the_untrained_policy(tiny):
     """Learning happens through the segment losses (the 50k-step PointGoal study shows how far: README)."""
     model = Trainer(tiny(algo="rsac", steps=3000, update_start=500, eval_every=3000, eval_episodes=20,

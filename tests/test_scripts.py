@@ -24,7 +24,7 @@ def script(name: str, folder: str = "scripts"):
 
 def train(out: Path, env: str, algo: str = "sac", steps: int = 60, update_start: int = 1000) -> Path:
     fields = ["max_episode_steps=20", f"update_start={update_start}", "eval_every=1000", "hidden_sizes=[16,16]",
-              "threads=1"]
+              "threads=1", "context_warmup_updates=20"]
     assert main(["train", "--algo", algo, "--env", env, "--steps", str(steps), "--out", str(out),
                  *[a for f in fields for a in ("--set", f)]]) == 0
     return out

@@ -39,10 +39,13 @@ def policy_actions(model, episodes, seed_env=None):
     return np.array(actions)
 
 
-@pytest.mark.parametrize("algo, mode", [("sac", "window"), ("lcsac", "window"), ("lcsac", "episode"),
-                                        ("rsac", "window")])
-def test_the_step_by_step_policy_acts_as_evaluate_does(tiny, algo, mode):
-    model = trained(tiny, algo)
+# SAC, LC-SAC (windows of contexts in flight), raw-history SAC (the last K transitions), rsac (carried state)
+ALGOS = [("sac", {}), ("lcsac", {}), ("sac", {"history_length": 2}), ("rsac", {})]
+
+
+@pytest.mark.parametrize("algo, fields", ALGOS)
+def test_the_step_by_step_policy_acts_as_evaluate_does(tiny, algo, fields):
+    model = trained(tiny, algo, **fields)
     recorded = []
     act = model.algorithm.act
 
@@ -134,10 +137,9 @@ print(json.dumps(actions))
 """
 
 
-@pytest.mark.parametrize("algo, mode", [("lcsac", "window"), ("lcsac", "episode"), ("rsac", "window"),
-                                        ("sac", "window")])
-def test_the_export_runs_without_lcsac_and_gives_the_same_actions(tiny, tmp_path, algo, mode):
-    model = trained(tiny, algo)
+@pytest.mark.parametrize("algo, fields", ALGOS)
+def test_the_export_runs_without_lcsac_and_gives_the_same_actions(tiny, tmp_path, algo, fields):
+    model = trained(tiny, algo, **fields)
     export_policy(model.algorithm, tmp_path / "policy.pt2")
     env, policy, steps, expected = make_eval_env(model.config), model.policy(), [], []
     for _ in range(2):
