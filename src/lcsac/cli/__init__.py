@@ -12,7 +12,13 @@ import shutil
 import sys
 from pathlib import Path
 
-from lcsac.cli.trained import eval_command, export_command, load_for_eval, rollout_command
+from lcsac.cli.trained import (
+    eval_command,
+    export_command,
+    probe_command,
+    report_command,
+    rollout_command,
+)
 from lcsac.config import SB3_ALGOS, Config, ConfigError
 from lcsac.config.help import describe_fields
 from lcsac.envs import EnvError, describe
@@ -117,6 +123,11 @@ def build_parser() -> argparse.ArgumentParser:
     ex.add_argument("run_dir", type=Path)
     ex.add_argument("--out", type=Path, required=True, help="the .pt2 file to write")
 
+    rp = sub.add_parser("report", help="regenerate the README's and docs' results tables and figures from the "
+                                       "tidy tables in docs/results")
+    rp.add_argument("--check", action="store_true", help="only compare: exit 1 naming each table that differs")
+    rp.add_argument("--root", type=Path, default=Path("."), help="the repository (default: the current directory)")
+
     ev = sub.add_parser("eval", help="evaluate a run's final checkpoint; prints one JSON line")
     ev.add_argument("run_dir", type=Path)
     ev.add_argument("--episodes", type=int, default=None, help="episodes (default: the run's eval_episodes)")
@@ -212,51 +223,6 @@ def _prepare_out(out: Path, force: bool, checkpoint_bytes: int) -> None:
         for name in run_files.RUN_FILES:
             path = out / name
             shutil.rmtree(path) if path.is_dir() else path.unlink(missing_ok=True)
-
-
-def _probe(args: argparse.Namespace) -> int:
-    import torch
-
-    from lcsac.context.encoder import ContextEncoder
-    from lcsac.context.probe import context_spread, plot_contexts
-    from lcsac.evaluation.evaluate import ContextSamples
-
-    if args.episodes < 2:
-        raise ConfigError(f"--episodes={args.episodes}: the probe needs >= 2 (it fits on half, scores on half)")
-    model = load_for_eval(args)
-    env_id, cfg, algorithm = args.env or model.config.env, model.config, model.algorithm
-    probed = algorithm.history(training=False).probed
-    if not probed and not args.floor:
-        raise ConfigError(f"{args.run_dir}: algo={cfg.algo} has no context to probe (--floor still gives "
-                          "a random encoder's probe on its episodes)")
-    samples = ContextSamples()
-    if args.floor:  # a frozen random encoder of the run's encoder shape, fixed by the run's seed
-        torch.manual_seed(cfg.seed + 7)
-        samples.floor = ContextEncoder(algorithm.obs_dim + algorithm.act_dim + 1, cfg.context_dim,
-                                       cfg.encoder_hidden, squash=cfg.squash == "tanh").to(algorithm.device)
-    result = model.evaluate(args.episodes, samples)
-    if not samples.tasks:
-        raise ConfigError(f"{env_id}: reports no info['hidden_task'], so there is nothing to probe")
-    floor = {"probe_floor": samples.floor_r2()} if args.floor else {}
-    if not probed:
-        _report_probe(args.run_dir, {"step": model.step, "episodes": args.episodes, **result, **floor})
-        return 0
-    contexts, tasks, _ = samples.arrays()
-    out = args.out or args.run_dir / "contexts.png"
-    title = f"{env_id}, {args.run_dir.name}, step {model.step}: probe_r2 = {result['probe_r2']}"
-    from lcsac import figures
-
-    figures.save(plot_contexts(contexts, tasks, title), out)
-    spread = context_spread(contexts, squashed=cfg.squash == "tanh")
-    _report_probe(args.run_dir, {"step": model.step, "episodes": args.episodes, **result, **floor, **spread,
-                                 "figure": str(out.with_suffix(".png"))})
-    return 0
-
-
-def _report_probe(run_dir: Path, report: dict) -> None:
-    """Print the probe's figures and keep them in the run's probe.json (the suite's targets read it)."""
-    print(json.dumps(report))
-    (run_dir / run_files.PROBE).write_text(json.dumps(report, indent=1) + "\n")
 
 
 def _run(args: argparse.Namespace) -> int:
@@ -380,9 +346,9 @@ def _envs(args: argparse.Namespace) -> int:
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
-        commands = {"train": _train, "eval": eval_command, "probe": _probe, "envs": _envs, "run": _run,
+        commands = {"train": _train, "eval": eval_command, "probe": probe_command, "envs": _envs, "run": _run,
                     "plot": _plot, "summarize": _summarize, "status": _status, "rollout": rollout_command,
-                    "export": export_command}
+                    "export": export_command, "report": report_command}
         return commands[args.command](args)
     except (ConfigError, EnvError, CheckpointError, lock.LockError) as e:
         print(f"lcsac: error: {e}", file=sys.stderr)

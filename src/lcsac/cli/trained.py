@@ -6,10 +6,12 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+from pathlib import Path
 
 import numpy as np
 
 from lcsac.config import ConfigError
+from lcsac.training import run_dir as run_files
 from lcsac.training.trainer import Trainer
 
 
@@ -92,3 +94,59 @@ def export_command(args: argparse.Namespace) -> int:
     return 0
 
 
+def probe_command(args: argparse.Namespace) -> int:
+    import torch
+
+    from lcsac.context.encoder import ContextEncoder
+    from lcsac.context.probe import context_spread, plot_contexts
+    from lcsac.evaluation.evaluate import ContextSamples
+
+    if args.episodes < 2:
+        raise ConfigError(f"--episodes={args.episodes}: the probe needs >= 2 (it fits on half, scores on half)")
+    model = load_for_eval(args)
+    env_id, cfg, algorithm = args.env or model.config.env, model.config, model.algorithm
+    probed = algorithm.history(training=False).probed
+    if not probed and not args.floor:
+        raise ConfigError(f"{args.run_dir}: algo={cfg.algo} has no context to probe (--floor still gives "
+                          "a random encoder's probe on its episodes)")
+    samples = ContextSamples()
+    if args.floor:  # a frozen random encoder of the run's encoder shape, fixed by the run's seed
+        torch.manual_seed(cfg.seed + 7)
+        samples.floor = ContextEncoder(algorithm.obs_dim + algorithm.act_dim + 1, cfg.context_dim,
+                                       cfg.encoder_hidden, squash=cfg.squash == "tanh").to(algorithm.device)
+    result = model.evaluate(args.episodes, samples)
+    if not samples.tasks:
+        raise ConfigError(f"{env_id}: reports no info['hidden_task'], so there is nothing to probe")
+    floor = {"probe_floor": samples.floor_r2()} if args.floor else {}
+    if not probed:
+        _report_probe(args.run_dir, {"step": model.step, "episodes": args.episodes, **result, **floor})
+        return 0
+    contexts, tasks, _ = samples.arrays()
+    out = args.out or args.run_dir / "contexts.png"
+    title = f"{env_id}, {args.run_dir.name}, step {model.step}: probe_r2 = {result['probe_r2']}"
+    from lcsac import figures
+
+    figures.save(plot_contexts(contexts, tasks, title), out)
+    spread = context_spread(contexts, squashed=cfg.squash == "tanh")
+    _report_probe(args.run_dir, {"step": model.step, "episodes": args.episodes, **result, **floor, **spread,
+                                 "figure": str(out.with_suffix(".png"))})
+    return 0
+
+
+def _report_probe(run_dir: Path, report: dict) -> None:
+    """Print the probe's figures and keep them in the run's probe.json (the suite's targets read it)."""
+    print(json.dumps(report))
+    (run_dir / run_files.PROBE).write_text(json.dumps(report, indent=1) + "\n")
+
+
+def report_command(args: argparse.Namespace) -> int:
+    """`lcsac report [--check]`: the generated results tables (and figures) of the README and docs."""
+    from lcsac.experiments.report import report
+
+    differs = report(args.root, check=args.check)
+    for name in differs:
+        print(f"lcsac report: {name} {'differs from its data' if args.check else 'regenerated'}")
+    if args.check and differs:
+        return 1
+    print(f"lcsac report: {'every table matches its data' if args.check else 'done'}")
+    return 0

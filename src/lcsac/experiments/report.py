@@ -1,0 +1,204 @@
+"""Results as data, reports as code: tidy tables of evaluations, and the tables and figures of the README and
+docs generated from them (`lcsac report`, `lcsac report --check`).
+
+A tidy table is one CSV per experiment with a row per (env, algorithm, seed, step, metric): `value`, the
+evaluation's mean over its episodes. A generated block in a Markdown file sits between
+`<!-- report:NAME -->` and `<!-- /report -->`; `lcsac report` rewrites every block from the tables, and
+`--check` says which block differs from what the data gives (exit 1), so that no number in the docs can
+drift from its runs.
+"""
+
+from __future__ import annotations
+
+import csv
+import os
+import re
+from collections.abc import Callable, Iterable
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from lcsac import figures
+from lcsac.experiments.plotting import Curve, plot, read_eval, run_dirs
+
+COLUMNS = ("env", "algorithm", "seed", "step", "metric", "value")
+METRICS = {"return": "return_mean", "success": "success_mean"}  # tidy name -> eval.csv column
+BLOCK = re.compile(r"(<!-- report:(?P<name>[\w-]+) -->\n)(?P<body>.*?)(<!-- /report -->)", re.S)
+
+
+# ---------------------------------------------------------------------- tidy tables
+def tidy_rows(results: Path, algorithms: dict[str, str], envs: dict[str, str] | None = None) -> list[dict]:
+    """Every evaluation of the runs under `results` (<env>/<variant>/seed<k>/eval.csv) whose variant is a key
+    of `algorithms`, named by its value (and the env directory by `envs`, where given), as tidy rows."""
+    rows = []
+    for env, variant, run in run_dirs(results):
+        if variant not in algorithms or (envs is not None and env not in envs):
+            continue
+        seed = int(run.name.removeprefix("seed"))
+        for metric, column in METRICS.items():
+            steps, values = read_eval(run / "eval.csv", column)
+            rows += [{"env": envs[env] if envs else env, "algorithm": algorithms[variant], "seed": seed,
+                      "step": int(s), "metric": metric, "value": float(v)}
+                     for s, v in zip(steps, values, strict=True) if np.isfinite(v)]
+    return rows
+
+
+def write_table(path: Path, rows: Iterable[dict]) -> None:
+    """A tidy table, sorted, written atomically (a reader never sees half of it)."""
+    rows = sorted(rows, key=lambda r: (r["env"], r["algorithm"], r["metric"], r["seed"], r["step"]))
+    tmp = path.with_name(path.name + ".tmp")
+    with tmp.open("w", newline="") as f:
+        writer = csv.DictWriter(f, COLUMNS)
+        writer.writeheader()
+        writer.writerows({**r, "value": f"{r['value']:.6g}"} for r in rows)
+    os.replace(tmp, path)
+
+
+def read_table(path: Path) -> list[dict]:
+    with path.open(newline="") as f:
+        return [{**r, "seed": int(r["seed"]), "step": int(r["step"]), "value": float(r["value"])}
+                for r in csv.DictReader(f)]
+
+
+# ---------------------------------------------------------------------- what a cell says
+@dataclass
+class Final:
+    """The seeds of one (env, algorithm) at the last step every seed reached."""
+
+    values: np.ndarray
+    step: int
+    steps: int  # the furthest any seed of the env's algorithms reached
+
+    def cell(self, digits: int) -> str:
+        """mean ± std over seeds (population std, as numpy's default), the seed count, and the step where
+        it is short of the env's."""
+        n = len(self.values)
+        text = f"{self.values.mean():.{digits}f}" + (f" ± {self.values.std():.{digits}f}" if n > 1 else "")
+        text = text.replace("-", "−")
+        where = f"{self.step // 1000}k" if self.step >= 1000 and self.step % 1000 == 0 else str(self.step)
+        at = f" at {where}" if self.step < self.steps else ""
+        return f"{text}{at} ({n})"
+
+
+def finals(rows: list[dict], env: str, metric: str) -> dict[str, Final]:
+    """algorithm -> its seeds' values at the last evaluation step all its seeds reached."""
+    mine = [r for r in rows if r["env"] == env and r["metric"] == metric]
+    steps = max((r["step"] for r in mine), default=0)
+    out = {}
+    for algorithm in dict.fromkeys(r["algorithm"] for r in mine):
+        runs: dict[int, dict[int, float]] = {}
+        for r in mine:
+            if r["algorithm"] == algorithm:
+                runs.setdefault(r["seed"], {})[r["step"]] = r["value"]
+        common = min(max(s) for s in runs.values())
+        out[algorithm] = Final(np.array([v[common] for _, v in sorted(runs.items())]), common, steps)
+    return out
+
+
+# ---------------------------------------------------------------------- the generated blocks
+@dataclass
+class Row:
+    """One line of a results table: its label, the env in the tidy table, the metric and its digits."""
+
+    label: str
+    env: str
+    metric: str = "return"
+    digits: int = 2
+
+
+SUITE_ALGORITHMS = ("oracle", "SAC", "SAC + history", "rsac", "LC-SAC")
+SUITE_ROWS = [
+    Row("PointGoal (50k)", "PointGoal"),
+    Row("PointDynamics, per episode (50k)", "PointDynamics"),
+    Row("PointDynamics, every 25 steps (50k)", "PointDynamics, every 25 steps"),
+    Row("Meta-World reach, object fixed (150k)", "reach, object fixed", "success"),
+    Row("cheetah-vel (300k)", "cheetah-vel", digits=1),
+    Row("HalfCheetah, motors weakened (200k)", "HalfCheetah, motors weakened", digits=0),
+    Row("HalfCheetah-v5, nothing hidden (200k)", "HalfCheetah-v5", digits=0),
+    Row("Hopper-v5, nothing hidden (200k)", "Hopper-v5", digits=0),
+]
+
+
+def results_table(rows: list[dict], lines: list[Row], algorithms: tuple[str, ...], bold: str) -> str:
+    """A Markdown table, env × algorithm, one cell per (env, algorithm): mean ± std (seeds)."""
+    out = ["| env (steps) | " + " | ".join(algorithms) + " |", "| --- |" + " --- |" * len(algorithms)]
+    for line in lines:
+        found = finals(rows, line.env, line.metric)
+        cells = []
+        for algorithm in algorithms:
+            cell = found[algorithm].cell(line.digits) if algorithm in found else "-"
+            cells.append(f"**{cell}**" if algorithm == bold and algorithm in found else cell)
+        out.append(f"| {line.label} | " + " | ".join(cells) + " |")
+    return "\n".join(out) + "\n"
+
+
+def suite_block(data: Path) -> str:
+    return results_table(read_table(data / "suite.csv"), SUITE_ROWS, SUITE_ALGORITHMS, bold="LC-SAC")
+
+
+def curves(rows: list[dict], env: str, metric: str) -> dict[str, Curve]:
+    """algorithm -> its seeds' curves on the steps every seed reached."""
+    out = {}
+    mine = [r for r in rows if r["env"] == env and r["metric"] == metric]
+    for algorithm in dict.fromkeys(r["algorithm"] for r in mine):
+        runs: dict[int, dict[int, float]] = {}
+        for r in mine:
+            if r["algorithm"] == algorithm:
+                runs.setdefault(r["seed"], {})[r["step"]] = r["value"]
+        common = sorted(set.intersection(*(set(v) for v in runs.values())))
+        out[algorithm] = Curve(np.array(common), np.array([[v[s] for s in common] for _, v in sorted(runs.items())]))
+    return out
+
+
+def suite_figure(data: Path) -> Path:
+    """The suite at a glance: one panel per hidden-task row, every algorithm's mean curve ± ½ std."""
+    rows = read_table(data / "suite.csv")
+    hidden = [line for line in SUITE_ROWS if "nothing hidden" not in line.label]
+    panels = {line.label: curves(rows, line.env, line.metric) for line in hidden}
+    fig = plot(panels, {line.label: line.metric for line in hidden},
+               title="The hidden-task suite: LC-SAC against SAC, the oracle, SAC + history and rsac")
+    return figures.save(fig, data / "suite" / "today.png", formats=(".png",), dpi=110)
+
+
+FIGURES: dict[str, Callable[[Path], Path]] = {"suite": suite_figure}  # drawn by `lcsac report` (not checked)
+# name -> (the tidy tables' directory -> the block's text)
+BLOCKS: dict[str, Callable[[Path], str]] = {"suite": suite_block}
+
+
+def render(text: str, data: Path) -> tuple[str, list[str]]:
+    """`text` with every known block regenerated, and the names of the blocks that changed."""
+    changed = []
+
+    def replace(m: re.Match) -> str:
+        name = m.group("name")
+        if name not in BLOCKS:
+            raise KeyError(f"no report block named {name!r} (known: {', '.join(BLOCKS)})")
+        body = BLOCKS[name](data)
+        if body != m.group("body"):
+            changed.append(name)
+        return m.group(1) + body + m.group(4)
+
+    return BLOCK.sub(replace, text), changed
+
+
+def report(root: Path, check: bool) -> list[str]:
+    """Regenerate (or with `check`, compare) every block of README.md and docs/**/*.md under `root` from
+    the tidy tables in docs/results, and without `check` redraw the figures; returns 'file: block' for each
+    block that differs."""
+    data = root / "docs" / "results"
+    if not check:
+        for draw in FIGURES.values():
+            draw(data)
+    differs = []
+    for path in [root / "README.md", *sorted((root / "docs").rglob("*.md"))]:
+        text = path.read_text()
+        if "<!-- report:" not in text:
+            continue
+        new, changed = render(text, data)
+        differs += [f"{path.relative_to(root)}: {name}" for name in changed]
+        if changed and not check:
+            tmp = path.with_name(path.name + ".tmp")
+            tmp.write_text(new)
+            os.replace(tmp, path)
+    return differs

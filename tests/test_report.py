@@ -1,0 +1,46 @@
+"""Results as data: the README's results table is what the tidy tables give, `lcsac report --check` says so,
+and it fails as soon as one number in the table differs from the data."""
+
+import shutil
+from pathlib import Path
+
+from lcsac.cli import main
+from lcsac.experiments.report import Row, read_table, results_table, tidy_rows, write_table
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def test_report_check_passes_on_the_repo_and_fails_when_one_number_changes(tmp_path, capsys):
+    assert main(["report", "--check", "--root", str(ROOT)]) == 0
+    copy = tmp_path / "repo"
+    (copy / "docs").mkdir(parents=True)
+    shutil.copytree(ROOT / "docs" / "results", copy / "docs" / "results",
+                    ignore=shutil.ignore_patterns("*.png", "*.svg", "runs", "screens"))
+    readme = (ROOT / "README.md").read_text()
+    assert "**−7.91 ± 0.29 (5)**" in readme  # PointGoal's LC-SAC cell
+    (copy / "README.md").write_text(readme.replace("**−7.91 ± 0.29 (5)**", "**−7.81 ± 0.29 (5)**"))
+    capsys.readouterr()
+    assert main(["report", "--check", "--root", str(copy)]) == 1
+    assert "README.md: suite differs from its data" in capsys.readouterr().out
+
+
+def test_a_cell_is_the_seeds_mean_and_std_at_the_last_step_all_reached(tmp_path):
+    rows = [{"env": "e", "algorithm": a, "seed": s, "step": t, "metric": "return", "value": v}
+            for a, s, t, v in [("A", 0, 10, -1.0), ("A", 0, 20, -2.0), ("A", 1, 10, -3.0), ("A", 1, 20, -4.0),
+                               ("B", 0, 10, 5.0), ("B", 0, 20, 6.0), ("B", 1, 10, 7.0)]]
+    write_table(tmp_path / "t.csv", rows)
+    assert read_table(tmp_path / "t.csv") == sorted(rows, key=lambda r: (r["algorithm"], r["seed"], r["step"]))
+    table = results_table(rows, [Row("e (20)", "e", digits=1)], ("A", "B", "C"), bold="A")
+    # A at 20: -2, -4 -> mean -3, std 1; B's seed 1 stopped at 10: both seeds there (5, 7), said so; no C
+    assert table.splitlines()[-1] == "| e (20) | **−3.0 ± 1.0 (2)** | 6.0 ± 1.0 at 10 (2) | - |"
+
+
+def test_tidy_rows_read_the_run_directories_of_a_results_directory(tmp_path):
+    run = tmp_path / "lcsac_PointGoal-v0" / "bootstrap-start" / "seed3"
+    run.mkdir(parents=True)
+    (run / "eval.csv").write_text("step,return_mean,return_std,success_mean,probe_r2,wall_s\n0,-50,1,,,1\n"
+                                  "100,-20,1,,,2\n")
+    rows = tidy_rows(tmp_path, {"bootstrap-start": "LC-SAC"}, {"lcsac_PointGoal-v0": "PointGoal"})
+    assert [(r["env"], r["algorithm"], r["seed"], r["step"], r["value"]) for r in rows] == [
+        ("PointGoal", "LC-SAC", 3, 0, -50.0), ("PointGoal", "LC-SAC", 3, 100, -20.0)]
+    assert {r["metric"] for r in rows} == {"return"}  # no success column values: no success rows
