@@ -7,6 +7,7 @@ eval_every: 2000
 seeds: 5
 base: {eval_episodes: 20, checkpoint_every: 10000}
 envs: [lcsac/PointGoal-v0]
+roles: {sac: SAC, oracle: oracle, peer: rsac}
 variants:
   oracle: {algo: sac, env_options: reveal=true}
   SAC: {algo: sac}

@@ -6,6 +6,7 @@ eval_every: 10000
 seeds: 3
 base: {eval_episodes: 10, checkpoint_every: 20000}
 envs: ["nonstationary/HalfCheetah-v5?params=gear&scale=0.1:1"]
+roles: {sac: SAC, oracle: oracle, peer: rsac, sac_ln: SAC-ln, oracle_ln: oracle-ln}
 variants:
   oracle: {algo: sac, env_options: reveal=true}
   SAC: {algo: sac}

@@ -6,6 +6,7 @@ eval_every: 10000
 seeds: 3
 base: {eval_episodes: 20, checkpoint_every: 25000, max_episode_steps: 200}
 envs: [metarl/cheetah-vel-v5]
+roles: {sac: SAC, oracle: oracle, peer: rsac}
 variants:
   oracle: {algo: sac, env_options: reveal=true}
   SAC: {algo: sac}

@@ -5,6 +5,7 @@ eval_every: 10000
 seeds: 5   # Hopper-v5 ran 3
 base: {eval_episodes: 10, checkpoint_every: 25000}
 envs: [HalfCheetah-v5, Hopper-v5]
+roles: {sac: SAC}
 variants:
   SAC: {algo: sac}
   LC-SAC: {algo: lcsac}

@@ -8,6 +8,7 @@ base: {eval_episodes: 20, checkpoint_every: 10000}
 envs:
   - lcsac/PointDynamics-v0
   - lcsac/PointDynamics-v0?every=25
+roles: {sac: SAC, oracle: oracle, peer: rsac}
 variants:
   oracle: {algo: sac, env_options: reveal=true}
   SAC: {algo: sac}

@@ -6,6 +6,7 @@ eval_every: 10000
 seeds: 3
 base: {eval_episodes: 20, checkpoint_every: 25000}
 envs: ["metaworld/reach-v3-10?object=fixed"]
+roles: {sac: SAC, oracle: oracle, peer: rsac}
 variants:
   oracle: {algo: sac, env_options: reveal=true}
   SAC: {algo: sac}

@@ -45,7 +45,7 @@ from lcsac.experiments.grid_state import checkpoint_meta, config_mismatch, recor
 from lcsac.training import lock
 from lcsac.training import run_dir as run_files
 
-KEYS = {"name", "steps", "eval_every", "seeds", "base", "envs", "variants", "description"}
+KEYS = {"name", "steps", "eval_every", "seeds", "base", "envs", "variants", "description", "roles"}
 
 
 @dataclass(frozen=True)

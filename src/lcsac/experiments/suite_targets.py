@@ -2,9 +2,9 @@
 
 Per env and candidate variant: how much of the gap from SAC to the oracle it closes at the final step, its
 distance to recurrent SAC in standard deviations, whether every seed's context is alive at the end
-(`saturated` in train.csv) and whether any seed collapsed. Roles are variant names, as in
-experiments/suite/*.yaml: `SAC`, `oracle` and `rsac`; every other variant (LC-SAC, a lever of a screen) is
-a candidate, and so is rsac itself. An env without an oracle (plain MuJoCo, nothing hidden) reads a
+(`saturated` in train.csv) and whether any seed collapsed. The grid's yaml names which of its variants
+play the references (`roles:`, see `Roles`); every other variant (LC-SAC, a lever) is a candidate, and so
+is the recurrent peer itself. An env without an oracle (plain MuJoCo, nothing hidden) reads a
 candidate as a fraction of SAC's final mean instead. Where the env also has `SAC-ln` (SAC with LC-SAC's
 LayerNorm critic), each candidate is read against it too (*over SAC-ln*, for information, not a target):
 what a candidate adds over SAC with the same critic, the context's own share, up to `oracle-ln` (the
@@ -17,16 +17,40 @@ from __future__ import annotations
 import csv
 import json
 import sys
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+import yaml
 
+from lcsac.config import ConfigError
 from lcsac.experiments.plotting import METRICS, read_eval, run_dirs
 from lcsac.figures import pyplot, save
 from lcsac.training import run_dir as run_files
 
-SAC, ORACLE, RSAC = "SAC", "oracle", "rsac"
-SAC_LN, ORACLE_LN = "SAC-ln", "oracle-ln"  # the references with LC-SAC's LayerNorm critic (the file says where)
+
+@dataclass(frozen=True)
+class Roles:
+    """Which variants of a grid are its references: SAC, the oracle, the recurrent peer, and SAC and the
+    oracle with LC-SAC's LayerNorm critic (all but SAC optional). A grid's yaml names them, e.g.
+    `roles: {sac: SAC, oracle: oracle, peer: rsac}`."""
+
+    sac: str
+    oracle: str | None = None
+    peer: str | None = None
+    sac_ln: str | None = None
+    oracle_ln: str | None = None
+
+    @classmethod
+    def of(cls, results: Path) -> Roles:
+        """The roles in `results/experiment.yaml` (the grid's record of its yaml)."""
+        path = results / "experiment.yaml"
+        spec = yaml.safe_load(path.read_text()) if path.exists() else {}
+        roles = (spec or {}).get("roles")
+        if not isinstance(roles, dict) or "sac" not in roles:
+            raise ConfigError(f"{path}: --targets needs the grid's roles, e.g. roles: {{sac: SAC, oracle: oracle, "
+                              "peer: rsac}")
+        return cls(**roles)
 GAP_TARGET = 0.6  # a candidate closes at least this fraction of the SAC-to-oracle gap
 PLAIN_TARGET = 0.9  # where nothing is hidden: at least this fraction of SAC's final mean
 SATURATED_LIMIT = 0.5  # every seed's last encoder update has fewer saturated context entries than this
@@ -75,20 +99,20 @@ def collapsed(steps: np.ndarray, values: np.ndarray, gap: float) -> bool:
     return gap > 0 and worst_fall(steps, values) > COLLAPSE_FRACTION * gap
 
 
-def reference_falls(dirs: list[Path], metric: str = "return") -> list[dict]:
+def reference_falls(dirs: list[Path], roles: Roles, metric: str = "return") -> list[dict]:
     """The collapse rule applied to the references (SAC, the oracle) of each env with both: how many of
     their seeds it would flag and their worst fall, against the rule's limit. Where the oracle itself is
     flagged, the rule is measuring the evaluation's noise as much as a candidate's collapses."""
     column = METRICS[metric]
     out = []
     for env, variants in gather(dirs).items():
-        if SAC not in variants or ORACLE not in variants:
+        if roles.sac not in variants or roles.oracle not in variants:
             continue
-        sac, _, step = finals(variants[SAC], column)  # the oracle read at SAC's final step, as in `rows`
-        gap = float(finals(variants[ORACLE], column, step)[0].mean() - sac.mean())
+        sac, _, step = finals(variants[roles.sac], column)  # the oracle read at SAC's final step, as in `rows`
+        gap = float(finals(variants[roles.oracle], column, step)[0].mean() - sac.mean())
         if gap <= 0:
             continue
-        for role in (ORACLE, SAC):
+        for role in (roles.oracle, roles.sac):
             curves = [read_eval(r / run_files.EVAL, column) for r in variants[role]]
             out.append({"env": env, "variant": role, "seeds": len(curves), "limit": COLLAPSE_FRACTION * gap,
                         "flagged": sum(collapsed(*curve, gap) for curve in curves),
@@ -116,23 +140,23 @@ def probe_figures(runs: list[Path]) -> tuple[float | None, float | None]:
     return means[0], means[1]
 
 
-def rows(dirs: list[Path], metric: str = "return") -> list[dict]:
+def rows(dirs: list[Path], roles: Roles, metric: str = "return") -> list[dict]:
     """One row per env and candidate, with the targets it misses in `missed` (empty: all met)."""
     column = METRICS[metric]
     out = []
     for env, variants in gather(dirs).items():
-        if SAC not in variants:
+        if roles.sac not in variants:
             continue
         # every variant is read at SAC's final step: one stopped short is left out, never compared at its own
-        sac, _, step = finals(variants[SAC], column)
-        oracle = finals(variants[ORACLE], column, step)[0] if ORACLE in variants else None
-        rsac = finals(variants[RSAC], column, step)[0] if RSAC in variants else None
-        sac_ln = float(finals(variants[SAC_LN], column, step)[0].mean()) if SAC_LN in variants else None
-        oracle_ln = (float(finals(variants[ORACLE_LN], column, step)[0].mean()) if ORACLE_LN in variants
+        sac, _, step = finals(variants[roles.sac], column)
+        oracle, rsac, sac_ln, oracle_ln = (finals(variants[r], column, step)[0] if r in variants else None
+                                           for r in (roles.oracle, roles.peer, roles.sac_ln, roles.oracle_ln))
+        sac_ln = None if sac_ln is None else float(sac_ln.mean())
+        oracle_ln = (float(oracle_ln.mean()) if oracle_ln is not None
                      else None if oracle is None else float(oracle.mean()))  # else the oracle, read above
         gap = float(oracle.mean() - sac.mean()) if oracle is not None else None
         for variant, runs in variants.items():
-            if variant in (SAC, ORACLE, ORACLE_LN):
+            if variant in (roles.sac, roles.oracle, roles.oracle_ln):
                 continue
             x, runs, _ = finals(runs, column, step)
             if not len(x):
@@ -156,12 +180,12 @@ def rows(dirs: list[Path], metric: str = "return") -> list[dict]:
                 row["seed_scores"] = [float(v) / row["sac"] for v in x] if row["sac"] > 0 else []
                 if row["of_sac"] is not None and row["of_sac"] < PLAIN_TARGET:
                     row["missed"].append(f"{row['of_sac']:.2f} x SAC < {PLAIN_TARGET}")
-            if sac_ln is not None and variant != SAC_LN:
+            if sac_ln is not None and variant != roles.sac_ln:
                 if oracle_ln is not None and oracle_ln > sac_ln:
                     row["over_sac_ln"] = (row["final_mean"] - sac_ln) / (oracle_ln - sac_ln)
                 elif sac_ln > 0:  # no oracle above it (plain MuJoCo, or an oracle it beats): a fraction
                     row["of_sac_ln"] = row["final_mean"] / sac_ln
-            if rsac is not None and variant != RSAC and min(len(rsac), len(x)) >= 2:  # a spread to measure in
+            if rsac is not None and variant != roles.peer and min(len(rsac), len(x)) >= 2:  # a spread to measure in
                 sd = float(np.sqrt((x.var() + rsac.var()) / 2))  # pooled over the two variants' seeds
                 if sd > 0:
                     row["vs_rsac_sd"] = (row["final_mean"] - float(rsac.mean())) / sd
@@ -235,16 +259,18 @@ def figure(table: list[dict]):
     return fig
 
 
-def write(results: Path, references: list[Path], metric: str = "return") -> str:
-    """targets.md in `results`; returns its table ('' when no env has a SAC run to measure against)."""
-    table = rows([results, *references], metric)
+def write(results: Path, references: list[Path], metric: str = "return", roles: Roles | None = None) -> str:
+    """targets.md in `results`; returns its table ('' when no env has a SAC run to measure against). `roles`:
+    by default the grid's (`Roles.of(results)`)."""
+    roles = roles or Roles.of(results)
+    table = rows([results, *references], roles, metric)
     if not table:
         return ""
     text = format_rows(table)
     references_table = "\n".join(
         ["| env | reference | seeds | flagged by the collapse rule | worst fall | limit |", "|---" * 6 + "|"]
         + [f"| {r['env']} | {r['variant']} | {r['seeds']} | {r['flagged']} | {r['worst_fall']:.3g} | {r['limit']:.3g} |"
-           for r in reference_falls([results, *references], metric)])
+           for r in reference_falls([results, *references], roles, metric)])
     save(figure(table), results / "targets.png", formats=(".png",))
     refs = "".join(f" `{r}`" for r in references)
     (results / "targets.md").write_text(
