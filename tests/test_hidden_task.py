@@ -186,12 +186,9 @@ def test_warmup_burst_runs_once_at_update_start_before_any_sac_update(tiny):
 
 @pytest.mark.slow
 def test_a_short_run_with_the_defaults_carries_the_goal_far_better_than_a_frozen_encoder():
-    """10,000 steps of the defaults, networks included, against the same with the encoder frozen (PointGoal).
-    Measured with today's first-layer LayerNorm critic, 2 threads: probe_r2 0.84 against 0.46 and return
-    -17.9 against -38.8 (seed 0); seed 2 0.76 against 0.45, -22.3 against -36.8. With 64-unit networks, as
-    this test had, it was fragile: seed 0 0.64 against 0.48 (2 threads), 0.77 against 0.48 (1 thread); seed 2
-    0.48 against 0.44 with a return no better than the frozen encoder's, even at 15,000 steps. (At 5000 steps
-    the two probes can still be level: a random LSTM's features say something about the goal.)"""
+    """10,000 steps of the defaults, networks included, against the same with the encoder never trained
+    (PointGoal): the trained context carries the goal far better, and the return follows. (At 5000 steps the
+    two probes can still be level: a random LSTM's features say something about the goal.)"""
     from lcsac.training.trainer import Trainer
     from tests.conftest import THREADS
 

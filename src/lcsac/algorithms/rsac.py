@@ -84,7 +84,7 @@ class RecurrentSAC(Algorithm):
     """SAC with encoders of the episode trained end to end by SAC's losses; D_c only (no D_rl)."""
 
     name = "rsac"
-    context_squash = "none"  # as Ni et al. feed the LSTM's output on (its tanh head died on cheetah-vel)
+    context_squash = "none"  # as Ni et al. feed the LSTM's output on (a tanh head can die: docs/decisions.md)
 
     def __init__(self, config: Config, observation_space: gym.spaces.Box, action_space: gym.spaces.Box) -> None:
         super().__init__(config, observation_space, action_space)

@@ -2,9 +2,8 @@
 
 Input per step is e_t = concat(s_t, a_t, r_t). The deterministic context is the `mu` head; the
 probabilistic one adds a `log_std` head (clamped to [-20, 2]) and samples c = mu + σ·ε while training.
-With `squash`, mu = tanh(head): InfoNCE alone lets the context norm grow without bound (measured on
-PointGoal: |c| ≈ 0.14 at initialisation, ≈ 16 after the first 5000-update burst), which shifts the
-inputs of the actor and critics so far that SAC diverges; W can still scale the scores.
+With `squash`, mu = tanh(head): InfoNCE alone lets the context norm grow without bound, which shifts the
+inputs of the actor and critics so far that SAC diverges (docs/decisions.md); W can still scale the scores.
 """
 
 from __future__ import annotations
@@ -17,9 +16,9 @@ from torch import Tensor, nn
 from lcsac.ops.fast_linear import data_linear
 
 LOG_STD_MIN, LOG_STD_MAX = -20.0, 2.0
-# `beta_presquash` penalises the squash's input beyond ±this (|c| = tanh 2 ≈ 0.96, where tanh' ≈ 0.07): an
-# entry inside costs nothing, so the penalty cannot shrink a live context (an L2 penalty did: with it the
-# decoders rescale and the contexts shrink, 4× in context_std on cheetah-vel), only hold it off the flat ends.
+# LC-SAC's hinge penalises the squash's input beyond ±this (|c| = tanh 2 ≈ 0.96, where tanh' ≈ 0.07): an
+# entry inside costs nothing, so the hinge cannot shrink a live context (an L2 penalty would), only hold it
+# off the flat ends.
 PRESQUASH_MARGIN = 2.0
 
 
@@ -46,7 +45,7 @@ class ContextDistribution:
         return 0.5 * (self.mu**2 + var - 1.0 - 2 * self.log_std).sum(-1)
 
     def presquash_excess(self) -> Tensor:
-        """E[max(|pre| − PRESQUASH_MARGIN, 0)²] over every entry: `beta_presquash`'s term (squashed contexts)."""
+        """E[max(|pre| − PRESQUASH_MARGIN, 0)²] over every entry: LC-SAC's hinge (squashed contexts)."""
         if self.pre is None:
             raise ValueError("the presquash term needs a squashed context (context_squash=tanh)")
         return (self.pre.abs() - PRESQUASH_MARGIN).clamp(min=0).pow(2).mean()

@@ -41,7 +41,7 @@ class InfoNCE(nn.Module):
                 ) -> tuple[Tensor, Tensor]:
         """Loss and top-1 accuracy.
 
-        context   [N, J, d]      J anchors per window (J = 1 for `anchors=last`)
+        context   [N, J, d]      J anchors per window (LC-SAC anchors each at its last step: J = 1)
         positives [N, J, K, |e|] the transition k steps after each anchor
         valid     [N, J, K]      False where that transition does not exist (episode ended, padding):
                                  such pairs are neither scored as anchors nor offered as negatives.

@@ -18,17 +18,11 @@ reads the same on any scale:
     L = L_R + beta_state · mean over valid p and changing dims j of (D_s(c_t, s_p, a_p)_j − Δs_pj)² / V_j,
     V_j = max(Var(Δs_j), state_var_floor · mean over changing dims k of Var(Δs_k))
 
-With `standardize_states` (`state_targets=standardized`) the decoder outputs z-scores of Δs in the batch,
-ẑ_pj against z_pj = (Δs_pj − mean_j) / √V_j, and the term is mean (ẑ_pj − z_pj)²: the same loss for
-Δŝ = mean + √V·ẑ, but its gradient is O(1) per dimension where the raw form's grows as 1/V_j (on Meta-World
-reach V_j ≈ 1e-5 against a reward variance of about 12, so the state term's gradients swamp the reward's).
-
-The floor matters where a dimension hardly ever changes: on Meta-World reach an untouched object's position
-jitters by ~1e-6 (variance 1e-8 against the hand's 6e-6), and without the floor the few such dims drove the
-term to 1e5-1e6 within 15k steps, drowned the reward loss and left a near-constant context.
-
-Where the dynamics are hidden, a step's reward hardly depends on them (PointDynamics: a move of 0.1 changes
-a reward of about −1 by at most 0.1), but its change of state is all dynamics.
+With `standardize_states` the decoder outputs z-scores of Δs in the batch, ẑ_pj against
+z_pj = (Δs_pj − mean_j) / √V_j, and the term is mean (ẑ_pj − z_pj)²: the same loss for Δŝ = mean + √V·ẑ, but
+a gradient that stays O(1) per dimension where the raw form's grows as 1/V_j. The floor keeps a dimension
+that hardly ever changes (an untouched object's position on Meta-World) from swamping the term. Where the
+dynamics are hidden, a step's reward hardly depends on them, but its change of state is all dynamics.
 """
 
 from __future__ import annotations

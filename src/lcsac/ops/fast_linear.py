@@ -50,7 +50,7 @@ def _autocast_on(device_type: str) -> bool:
 def data_linear(x: Tensor, weight: Tensor, bias: Tensor | None = None) -> Tensor:
     """`F.linear(x, weight, bias)` for an input that needs no gradient (data, not a network's output): the
     same values, and the weight's gradient by the fast product. Where x needs a gradient, nothing does
-    (acting, `torch.no_grad`) or autocast is on (`encoder_precision=bfloat16`), it is `F.linear` itself."""
+    (acting, `torch.no_grad`) or autocast is on, it is `F.linear` itself."""
     if (x.requires_grad or not (torch.is_grad_enabled() and weight.requires_grad)
             or _autocast_on(x.device.type)):
         return F.linear(x, weight, bias)
