@@ -5,7 +5,6 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-import test_targets  # its run(): a hand-made <env>/<variant>/seed<k>/eval.csv
 import torch
 
 from lcsac.algorithms import losses
@@ -135,18 +134,3 @@ def test_step_costs_whole_run_counts_the_starts_steps_once(monkeypatch):
     ratio = bench.run_ratio({"SAC": 8.0, "LC-SAC": 12.0}, {"SAC": 0.0, "LC-SAC": 48.0}, 50_000)
     assert ratio == pytest.approx(624 / 384)
     assert bench.run_ratio({"SAC": 8.0, "LC-SAC": 12.0}, {"SAC": 0.0, "LC-SAC": 0.0}, 10**6) == pytest.approx(1.5)
-
-
-def test_suite_figure_takes_the_references_from_the_suite_and_lc_sac_from_todays_screen(tmp_path: Path):
-    suite, screen = tmp_path / "suite", tmp_path / "screen"
-    test_targets.run(suite, "env", "oracle", 0, [0, 9])
-    test_targets.run(suite, "env", "SAC", 0, [0, 2])
-    test_targets.run(suite, "env", "SAC", 1, [0, 4])
-    test_targets.run(suite, "env", "LC-SAC", 0, [0, 1])  # an older default: not today's
-    test_targets.run(suite, "env", "SAC-ln", 0, [0, 5])  # not a reference of the figure
-    test_targets.run(screen, "env", "bootstrap-start", 0, [0, 7, 8])
-    test_targets.run(screen, "env", "bootstrap-current", 0, [0, 6])
-    curves = script("suite_figure").row_curves("env", "return", suite, screen)
-    assert list(curves) == ["oracle (task revealed)", "SAC", "LC-SAC"]
-    assert curves["SAC"].seeds == 2 and curves["SAC"].mean.tolist() == [0, 3]
-    assert curves["LC-SAC"].values.tolist() == [[0, 7, 8]]

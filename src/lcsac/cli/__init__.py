@@ -135,7 +135,7 @@ def build_parser() -> argparse.ArgumentParser:
     ev.add_argument("--env", default=None, help=ENV_HELP)
     ev.add_argument("--out", type=Path, default=None,
                     help="also write the result, with the step, env and episodes it came from, to this JSON "
-                         "file (e.g. RUN/heldout.json, which scripts/publish_results.sh copies with the run)")
+                         "file (e.g. RUN/heldout.json)")
     ev.add_argument("--swap-contexts", action="store_true",
                     help="also evaluate as many episodes acting on other episodes' contexts (`swapped` in the "
                          "JSON): what the policy loses without its own context, i.e. whether it uses it")
