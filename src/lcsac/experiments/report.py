@@ -81,18 +81,23 @@ class Final:
         return f"{text}{at} ({n})"
 
 
+def seeds_of(rows: list[dict], env: str, metric: str) -> dict[str, dict[int, dict[int, float]]]:
+    """algorithm -> seed -> step -> value, for one env and metric."""
+    out: dict[str, dict[int, dict[int, float]]] = {}
+    for r in rows:
+        if r["env"] == env and r["metric"] == metric:
+            out.setdefault(r["algorithm"], {}).setdefault(r["seed"], {})[r["step"]] = r["value"]
+    return out
+
+
 def finals(rows: list[dict], env: str, metric: str) -> dict[str, Final]:
     """algorithm -> its seeds' values at the last evaluation step all its seeds reached."""
-    mine = [r for r in rows if r["env"] == env and r["metric"] == metric]
-    steps = max((r["step"] for r in mine), default=0)
+    found = seeds_of(rows, env, metric)
+    steps = max((max(run) for runs in found.values() for run in runs.values()), default=0)
     out = {}
-    for algorithm in dict.fromkeys(r["algorithm"] for r in mine):
-        runs: dict[int, dict[int, float]] = {}
-        for r in mine:
-            if r["algorithm"] == algorithm:
-                runs.setdefault(r["seed"], {})[r["step"]] = r["value"]
-        common = min(max(s) for s in runs.values())
-        out[algorithm] = Final(np.array([v[common] for _, v in sorted(runs.items())]), common, steps)
+    for algorithm, runs in found.items():
+        common = min(max(run) for run in runs.values())
+        out[algorithm] = Final(np.array([run[common] for _, run in sorted(runs.items())]), common, steps)
     return out
 
 
@@ -140,14 +145,9 @@ def suite_block(data: Path) -> str:
 def curves(rows: list[dict], env: str, metric: str) -> dict[str, Curve]:
     """algorithm -> its seeds' curves on the steps every seed reached."""
     out = {}
-    mine = [r for r in rows if r["env"] == env and r["metric"] == metric]
-    for algorithm in dict.fromkeys(r["algorithm"] for r in mine):
-        runs: dict[int, dict[int, float]] = {}
-        for r in mine:
-            if r["algorithm"] == algorithm:
-                runs.setdefault(r["seed"], {})[r["step"]] = r["value"]
-        common = sorted(set.intersection(*(set(v) for v in runs.values())))
-        out[algorithm] = Curve(np.array(common), np.array([[v[s] for s in common] for _, v in sorted(runs.items())]))
+    for algorithm, runs in seeds_of(rows, env, metric).items():
+        common = sorted(set.intersection(*(set(run) for run in runs.values())))
+        out[algorithm] = Curve(np.array(common), np.array([[run[s] for s in common] for _, run in sorted(runs.items())]))
     return out
 
 
