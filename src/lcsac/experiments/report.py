@@ -147,7 +147,8 @@ def curves(rows: list[dict], env: str, metric: str) -> dict[str, Curve]:
     out = {}
     for algorithm, runs in seeds_of(rows, env, metric).items():
         common = sorted(set.intersection(*(set(run) for run in runs.values())))
-        out[algorithm] = Curve(np.array(common), np.array([[run[s] for s in common] for _, run in sorted(runs.items())]))
+        values = [[run[s] for s in common] for _, run in sorted(runs.items())]
+        out[algorithm] = Curve(np.array(common), np.array(values))
     return out
 
 
