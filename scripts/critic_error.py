@@ -18,8 +18,10 @@ from pathlib import Path
 import numpy as np
 
 from lcsac.experiments.plotting import read_eval
-from lcsac.experiments.suite_targets import ORACLE, SAC, gather
+from lcsac.experiments.suite_targets import gather
 from lcsac.training import run_dir as run_files
+
+REFERENCES = ("oracle", "SAC")  # the variants every other one is read against (--references)
 
 POINTS = {"25%": (0.2, 0.3), "50%": (0.45, 0.55), "last 10%": (0.9, 1.0)}  # shares of the run's last step
 
@@ -36,22 +38,23 @@ def at(train_csv: Path, column: str) -> dict[str, float]:
     return found
 
 
-def rows(dirs: list[Path], variants: list[str] | None = None) -> list[dict]:
+def rows(dirs: list[Path], variants: list[str] | None = None, references: tuple[str, ...] = REFERENCES
+         ) -> list[dict]:
     """One row per env and variant: seeds, seed means of loss_q and entropy at POINTS, and the last tenth's
-    loss_q over the oracle's and SAC's (None without them)."""
+    loss_q over each reference's (the oracle's and SAC's; None without them)."""
     out = []
     for env, found in gather(dirs).items():
         means = {}
         for variant, runs in found.items():
             runs = [r for r in runs if (r / run_files.TRAIN).exists()]
-            if not runs or (variants and variant not in variants and variant not in (ORACLE, SAC)):
+            if not runs or (variants and variant not in variants and variant not in references):
                 continue
             loss = [at(r / run_files.TRAIN, "loss_q") for r in runs]
             entropy = [at(r / run_files.TRAIN, "entropy") for r in runs]
             means[variant] = {"env": env, "variant": variant, "seeds": len(runs),
                               **{f"loss_q {k}": float(np.nanmean([x[k] for x in loss])) for k in POINTS},
                               **{f"entropy {k}": float(np.nanmean([x[k] for x in entropy])) for k in POINTS}}
-        reference = {name: means.get(name, {}).get("loss_q last 10%") for name in (ORACLE, SAC)}
+        reference = {name: means.get(name, {}).get("loss_q last 10%") for name in references}
         for variant, row in means.items():
             if variants and variant not in variants:
                 continue
@@ -61,8 +64,8 @@ def rows(dirs: list[Path], variants: list[str] | None = None) -> list[dict]:
     return out
 
 
-def table(found: list[dict]) -> str:
-    head = ["env", "variant", "seeds", *(f"loss_q {k}" for k in POINTS), f"x {ORACLE}", f"x {SAC}",
+def table(found: list[dict], references: tuple[str, ...] = REFERENCES) -> str:
+    head = ["env", "variant", "seeds", *(f"loss_q {k}" for k in POINTS), *(f"x {name}" for name in references),
             *(f"entropy {k}" for k in POINTS)]
     lines = ["| " + " | ".join(head) + " |", "|" + " --- |" * len(head)]
     for r in found:
@@ -76,12 +79,15 @@ def table(found: list[dict]) -> str:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("results", nargs="+", type=Path)
-    parser.add_argument("--variants", nargs="+", help="only these variants (the oracle and SAC are always read)")
+    parser.add_argument("--variants", nargs="+", help="only these variants (the references are always read)")
+    parser.add_argument("--references", nargs="+", default=list(REFERENCES),
+                        help="the variants the others are read against (default: oracle SAC)")
     args = parser.parse_args()
-    found = rows(args.results, args.variants)
+    references = tuple(args.references)
+    found = rows(args.results, args.variants, references)
     if not found:
         raise SystemExit("no runs with a train.csv under " + ", ".join(map(str, args.results)))
-    print(table(found))
+    print(table(found, references))
 
 
 if __name__ == "__main__":
