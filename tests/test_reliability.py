@@ -252,5 +252,5 @@ def test_a_checkpoint_of_another_format_is_refused_saying_so(tiny, tmp_path):
     meta = json.loads(meta_path.read_text())
     meta.update(format_version=1, lcsac_version="0.0.1")
     meta_path.write_text(json.dumps(meta))
-    with pytest.raises(CheckpointError, match=r"format 1 \(written by lcsac 0.0.1\) is not format 2"):
+    with pytest.raises(CheckpointError, match=r"format 1 \(written by lcsac 0.0.1\) is not format 3"):
         Trainer.load(tmp_path / "run")

@@ -20,7 +20,7 @@ import torch
 
 from lcsac.training.run_dir import AGENT, BUFFERS, META, OLD, TMP
 
-FORMAT_VERSION = 2
+FORMAT_VERSION = 3  # meta.json holds the algorithm's own counters under "algorithm"
 
 
 class CheckpointError(ValueError):
