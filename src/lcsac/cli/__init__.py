@@ -276,6 +276,8 @@ def _status(args: argparse.Namespace) -> int:
                   + (f"; step {row['logged_step']:,} of {row['steps']:,}, {row['steps_per_s']:.0f} steps/s "
                      f"lately, about {_duration(row['eta_s'])} left" if "eta_s" in row else ""),
                   "new": ""}[row["state"]]
+        if "lock" in row:
+            detail = f"{detail}; {row['lock']}" if detail else row["lock"]
         print(f"{row['run']:<60} {row['state']:<9} {detail}")
     return 0
 

@@ -42,18 +42,27 @@ def shorter(meta: dict | None, config: Config) -> bool:
 
 def run_status(run_dir: Path) -> dict:
     """What `lcsac status` prints of one run: state (complete, partial, failed, running, new), the last
-    checkpointed step, the error of a failed run, the lock's holder and `progress` of a running one."""
+    checkpointed step, the error of a failed run, the lock's holder and `progress` of a running one, and
+    `lock`: what to do about a lock that no live process holds (stale, or unreadable)."""
     meta = checkpoint_meta(run_dir)
     state = state_of(meta)
     row: dict = {"step": None if meta is None else meta.get("step")}
-    holder = lock.read_holder(run_dir)
+    found = lock.inspect(run_dir / lock.LOCK_FILE)
     failed = run_dir / run_files.FAILED
-    if holder is not None and lock.holder_is_live(holder):
-        row.update(state="running", holder=lock.describe(holder), **progress(run_dir))
+    if found.kind == "live":
+        row.update(state="running", holder=lock.describe(found.holder) + (", stopping" if found.stopping else ""),
+                   **progress(run_dir))
     elif state != "complete" and failed.exists():
         row.update(state="failed", error=json.loads(failed.read_text()).get("error", "?"))
     else:
         row["state"] = state
+    if found.kind == "stale":
+        row["lock"] = (f"stale lock of {lock.describe(found.holder)} (gone): the next writer takes it over")
+    elif found.kind == "unreadable":
+        wait = max(0.0, lock.UNREADABLE_S - found.age_s)
+        row["lock"] = (f"unreadable lock ({found.age_s:.0f} s old): "
+                       + (f"the next writer takes it over in {wait:.0f} s" if wait else
+                          "the next writer takes it over") + "; --break-lock takes it now")
     return row
 
 
