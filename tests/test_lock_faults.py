@@ -173,3 +173,75 @@ def test_the_heartbeat_survives_errors_and_stops_touching_a_lock_it_lost(tmp_pat
         held.check()
     held.release()
     assert json.loads((tmp_path / LOCK_FILE).read_text())["token"] == "theirs"  # release left theirs alone
+
+
+def _take_from(run: Path) -> None:
+    """What a process that took the run over does: its own lock in place of ours (or of none)."""
+    (run / LOCK_FILE).unlink(missing_ok=True)
+    (run / LOCK_FILE).write_text(json.dumps({"host": socket.gethostname(), "pid": os.getppid(),
+                                             "since": time.time(), "token": "theirs"}))
+
+
+def test_a_run_whose_lock_was_taken_stops_before_its_next_write(tiny, tmp_path, monkeypatch):
+    from lcsac import Trainer
+    from lcsac.experiments.grid_state import checkpoint_meta
+
+    run, real = tmp_path / "run", Trainer._evaluate
+
+    def taken_at_400(self, logger, bar):
+        if self.step == 400:
+            _take_from(run)
+        real(self, logger, bar)
+
+    monkeypatch.setattr(Trainer, "_evaluate", taken_at_400)
+    model = Trainer(tiny(algo="sac", steps=800, eval_every=200, checkpoint_every=100))
+    with pytest.raises(LockLost, match="lost its lock"):
+        model.learn(out=run)
+    steps = [int(line.split(",")[0]) for line in (run / "eval.csv").read_text().splitlines()[1:]]
+    assert steps == [0, 200]  # the row of step 400 was not written
+    assert checkpoint_meta(run)["step"] < 400  # nor any checkpoint after the lock was gone
+    assert json.loads((run / LOCK_FILE).read_text())["token"] == "theirs"
+
+
+def test_save_takes_the_lock_of_the_run_or_of_its_own_directory(tiny, tmp_path):
+    from lcsac import Trainer
+    from lcsac.config import ConfigError
+
+    model = Trainer(tiny(algo="sac", steps=300))
+    model.learn(out=tmp_path / "run")
+    with pytest.raises(ConfigError, match="is a run directory"):
+        model.save(tmp_path / "run")
+    _take_from(tmp_path / "run")  # a live process (our parent) now writes the run
+    os.utime(tmp_path / "run" / LOCK_FILE)
+    with pytest.raises(LockError, match=f"in use by pid {os.getppid()}"):
+        model.save(tmp_path / "run" / "checkpoint")
+    model.save(tmp_path / "mine")  # a directory of its own: its lock lies beside it, and is gone after
+    assert (tmp_path / "mine" / "meta.json").exists()
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["mine", "run"]
+    assert Trainer.load(tmp_path / "run").step == 300
+
+
+def test_commands_writing_into_a_run_take_its_lock_and_elsewhere_need_none(tiny, tmp_path, capsys):
+    from lcsac import Trainer
+    from lcsac.cli import main
+
+    run = tmp_path / "run"
+    Trainer(tiny(algo="lcsac", steps=300)).learn(out=run)
+    _take_from(run)  # a live process (our parent) is training it
+    os.utime(run / LOCK_FILE)
+    for argv in (["eval", str(run), "--episodes", "2", "--out", str(run / "heldout.json")],
+                 ["probe", str(run), "--episodes", "4"], ["rollout", str(run), "--episodes", "1"]):
+        assert main(argv) == 2, argv
+        assert f"in use by pid {os.getppid()}" in capsys.readouterr().err
+    assert not {"heldout.json", "probe.json", "contexts.png", "rollout.png"} & {p.name for p in run.iterdir()}
+    out = tmp_path / "elsewhere"
+    out.mkdir()
+    assert main(["eval", str(run), "--episodes", "2", "--out", str(out / "e.json")]) == 0
+    assert main(["probe", str(run), "--episodes", "4", "--out", str(out / "contexts.png")]) == 0
+    assert main(["rollout", str(run), "--episodes", "1", "--out", str(out / "r.png")]) == 0
+    assert sorted(p.name for p in out.iterdir()) == ["contexts.json", "contexts.png", "contexts.svg", "e.json",
+                                                     "r.png"]
+    assert json.loads((out / "contexts.json").read_text())["episodes"] == 4
+    (run / LOCK_FILE).unlink()
+    assert main(["probe", str(run), "--episodes", "4"]) == 0  # free: written into the run, under its lock
+    assert (run / "probe.json").exists() and not (run / LOCK_FILE).exists()

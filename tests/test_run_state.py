@@ -21,7 +21,7 @@ def test_every_saved_field_round_trips_and_transient_ones_are_rebuilt(tiny, tmp_
                    stats={"loss_q": [torch.tensor([1.0, 2.0]), torch.tensor([3.0])]},
                    needs_reset=False, episode_return=-7.0)
     model.algorithm.refreshed, model.algorithm.skipped_bursts = 1234, 2
-    save_run(tmp_path / "ck", run, model.algorithm, model.config, model._generators())
+    save_run(tmp_path / "ck", run, model.algorithm, model.config, model._generators(), lambda: None)
     state, meta, arrays = checkpoint.load(tmp_path / "ck")
     assert set(meta) == META_KEYS
     fresh = Trainer(tiny(steps=100))

@@ -20,8 +20,11 @@ def pyplot():
 def save(fig, path: Path, formats: tuple[str, ...] = (".png", ".svg"), **kwargs) -> Path:
     """Write `fig` as `path` with each suffix in `formats` (png at 150 dpi unless `dpi` is given), then close
     it so that a loop of calls in one process does not hold every figure; returns the first file's path."""
+    from lcsac.atomic import replacing
+
     for suffix in formats:
         options = {"dpi": 150, **kwargs} if suffix == ".png" else kwargs
-        fig.savefig(path.with_suffix(suffix), **options)
+        with replacing(path.with_suffix(suffix)) as tmp:  # a reader never sees half a figure
+            fig.savefig(tmp, format=suffix[1:], **options)
     pyplot().close(fig)
     return path.with_suffix(formats[0])

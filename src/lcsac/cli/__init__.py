@@ -12,6 +12,7 @@ import shutil
 import sys
 from pathlib import Path
 
+from lcsac import atomic
 from lcsac.cli.trained import (
     eval_command,
     export_command,
@@ -103,7 +104,10 @@ def build_parser() -> argparse.ArgumentParser:
                         "and a PCA picture of the contexts coloured by task")
     pr.add_argument("run_dir", type=Path)
     pr.add_argument("--episodes", type=int, default=40, help="evaluation episodes to collect (default: 40)")
-    pr.add_argument("--out", type=Path, default=None, help="figure path (default: RUN_DIR/contexts.png)")
+    pr.add_argument("--out", type=Path, default=None,
+                    help="figure path (default: RUN_DIR/contexts.png, the report in RUN_DIR/probe.json, under the "
+                         "run's lock); outside the run, the report goes beside it (OUT.json) and a run still "
+                         "training can be probed")
     pr.add_argument("--device", default=None, help="torch device (default: the run's)")
     pr.add_argument("--env", default=None, help=ENV_HELP)
     pr.add_argument("--floor", action="store_true", help="also probe a frozen random encoder fed the same "
@@ -114,7 +118,8 @@ def build_parser() -> argparse.ArgumentParser:
     ro.add_argument("run_dir", type=Path)
     ro.add_argument("--episodes", type=int, default=10, help="episodes (default: 10)")
     ro.add_argument("--out", type=Path, default=None,
-                    help="figure (.png) or video (.gif) path (default: RUN_DIR/rollout.png or .gif)")
+                    help="figure (.png) or video (.gif) path (default: RUN_DIR/rollout.png or .gif, under the "
+                         "run's lock; elsewhere, a run still training can be rolled out)")
     ro.add_argument("--device", default=None, help="torch device (default: the run's)")
     ro.add_argument("--env", default=None, help=ENV_HELP)
 
@@ -322,12 +327,12 @@ def _summarize(args: argparse.Namespace) -> int:
 
     fig, rows, table = _figure(args)
     figures.save(fig, args.results / "summary.png")
-    (args.results / "summary.md").write_text(f"# {args.results.name}: {args.metric}\n\n{table}\n\n"
+    atomic.write_text(args.results / "summary.md", f"# {args.results.name}: {args.metric}\n\n{table}\n\n"
                                              "![curves](summary.png)\n\nMean over seeds with a band of ±½ std; "
                                              "the second-half mean is each seed's mean over its evaluations\n"
                                              "from half the last step on (steadier than one), then over seeds; "
                                              "AUC is the area under the mean curve divided by its step range.\n")
-    with (args.results / "summary.csv").open("w", newline="") as f:
+    with atomic.replacing(args.results / "summary.csv") as tmp, tmp.open("w", newline="") as f:
         writer = csv.DictWriter(f, fieldnames=list(rows[0]))
         writer.writeheader()
         writer.writerows(rows)

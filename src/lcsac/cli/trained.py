@@ -4,15 +4,36 @@ loading shared by every command that evaluates a run (`eval`, `probe`, `rollout`
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import sys
 from pathlib import Path
 
 import numpy as np
 
+from lcsac import atomic
 from lcsac.config import ConfigError
+from lcsac.training import lock
 from lcsac.training import run_dir as run_files
 from lcsac.training.trainer import Trainer
+
+
+@contextlib.contextmanager
+def writing(run_dir: Path, *outs: Path):
+    """The run's lock where an output lies inside the run directory (a run in training refuses, naming its
+    holder), nothing where every output lies elsewhere: reading a run never needs its lock."""
+    run = run_dir.resolve()
+    if not any(run == out.resolve() or run in out.resolve().parents for out in outs):
+        yield
+        return
+    try:
+        held = lock.hold(run_dir).acquire()
+    except lock.LockError as e:
+        raise lock.LockError(f"{e}; --out outside the run directory writes nothing into it") from None
+    try:
+        yield
+    finally:
+        held.release()
 
 
 def load_for_eval(args: argparse.Namespace) -> Trainer:
@@ -37,10 +58,15 @@ def load_for_eval(args: argparse.Namespace) -> Trainer:
 def eval_command(args: argparse.Namespace) -> int:
     """`lcsac eval`: the final checkpoint's evaluation as one JSON line (with `--swap-contexts`, also the
     same episodes acting on other episodes' contexts), kept in `--out` with where it came from."""
-    from lcsac.evaluation.evaluate import context_use, eval_reset_seed
-
     if args.episodes is not None and args.episodes < 1:
         raise ConfigError(f"--episodes={args.episodes}: must be >= 1")
+    with writing(args.run_dir, *([args.out] if args.out is not None else [])):
+        return _eval(args)
+
+
+def _eval(args: argparse.Namespace) -> int:
+    from lcsac.evaluation.evaluate import context_use, eval_reset_seed
+
     model = load_for_eval(args)
     episodes = args.episodes or model.config.eval_episodes
     if args.swap_contexts:
@@ -50,16 +76,21 @@ def eval_command(args: argparse.Namespace) -> int:
     print(json.dumps(result))
     if args.out is not None:
         where = {"step": model.step, "env": args.env or model.config.env, "episodes": episodes}
-        args.out.write_text(json.dumps({**where, **result}, indent=1) + "\n")
+        atomic.write_text(args.out, json.dumps({**where, **result}, indent=1) + "\n")
     return 0
 
 
 def rollout_command(args: argparse.Namespace) -> int:
+    if args.episodes < 1:
+        raise ConfigError(f"--episodes={args.episodes}: must be >= 1")
+    with writing(args.run_dir, args.out or args.run_dir):
+        return _rollout(args)
+
+
+def _rollout(args: argparse.Namespace) -> int:
     from lcsac import figures
     from lcsac.evaluation import rollout
 
-    if args.episodes < 1:
-        raise ConfigError(f"--episodes={args.episodes}: must be >= 1")
     model = load_for_eval(args)
     env, env_id = model.eval_env, args.env or model.config.env
     policy = model.policy()
@@ -89,20 +120,26 @@ def export_command(args: argparse.Namespace) -> int:
     from lcsac.evaluation.export import export_policy
 
     model = Trainer.load(args.run_dir, device="cpu")
-    meta = export_policy(model.algorithm, args.out)
+    with writing(args.run_dir, args.out):
+        meta = export_policy(model.algorithm, args.out)
     print(json.dumps({"out": str(args.out), **{k: meta[k] for k in ("algo", "obs_dim", "act_dim", "state_shape")}}))
     return 0
 
 
 def probe_command(args: argparse.Namespace) -> int:
+    if args.episodes < 2:
+        raise ConfigError(f"--episodes={args.episodes}: the probe needs >= 2 (it fits on half, scores on half)")
+    with writing(args.run_dir, args.out or args.run_dir):
+        return _probe(args)
+
+
+def _probe(args: argparse.Namespace) -> int:
     import torch
 
     from lcsac.context.encoder import ContextEncoder
     from lcsac.context.probe import context_spread, plot_contexts
     from lcsac.evaluation.evaluate import ContextSamples
 
-    if args.episodes < 2:
-        raise ConfigError(f"--episodes={args.episodes}: the probe needs >= 2 (it fits on half, scores on half)")
     model = load_for_eval(args)
     env_id, cfg, algorithm = args.env or model.config.env, model.config, model.algorithm
     probed = algorithm.history(training=False).probed
@@ -119,7 +156,7 @@ def probe_command(args: argparse.Namespace) -> int:
         raise ConfigError(f"{env_id}: reports no info['hidden_task'], so there is nothing to probe")
     floor = {"probe_floor": samples.floor_r2()} if args.floor else {}
     if not probed:
-        _report_probe(args.run_dir, {"step": model.step, "episodes": args.episodes, **result, **floor})
+        _report_probe(args, {"step": model.step, "episodes": args.episodes, **result, **floor})
         return 0
     contexts, tasks, _ = samples.arrays()
     out = args.out or args.run_dir / "contexts.png"
@@ -128,15 +165,18 @@ def probe_command(args: argparse.Namespace) -> int:
 
     figures.save(plot_contexts(contexts, tasks, title), out)
     spread = context_spread(contexts, squashed=cfg.squash == "tanh")
-    _report_probe(args.run_dir, {"step": model.step, "episodes": args.episodes, **result, **floor, **spread,
+    _report_probe(args, {"step": model.step, "episodes": args.episodes, **result, **floor, **spread,
                                  "figure": str(out.with_suffix(".png"))})
     return 0
 
 
-def _report_probe(run_dir: Path, report: dict) -> None:
-    """Print the probe's figures and keep them in the run's probe.json (the suite's targets read it)."""
+def _report_probe(args: argparse.Namespace, report: dict) -> None:
+    """Print the probe's figures and keep them in the run's probe.json (the suite's targets read it), or with
+    --out elsewhere beside the figure (OUT.json), so that a run still training is probed without its lock."""
     print(json.dumps(report))
-    (run_dir / run_files.PROBE).write_text(json.dumps(report, indent=1) + "\n")
+    inside = args.out is None or args.run_dir.resolve() in args.out.resolve().parents
+    path = args.run_dir / run_files.PROBE if inside else args.out.with_suffix(".json")
+    atomic.write_text(path, json.dumps(report, indent=1) + "\n")
 
 
 def report_command(args: argparse.Namespace) -> int:

@@ -198,7 +198,9 @@ class Config:
 
     def to_yaml(self, path: str | Path) -> None:
         """A run's config.yaml: `saved_dict`."""
-        Path(path).write_text(yaml.safe_dump(self.saved_dict(), sort_keys=False))
+        from lcsac.atomic import write_text
+
+        write_text(path, yaml.safe_dump(self.saved_dict(), sort_keys=False))
 
     @classmethod
     def from_yaml(cls, path: str | Path, base: Config | None = None) -> Config:

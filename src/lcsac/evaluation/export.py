@@ -42,5 +42,8 @@ def export_policy(algorithm: Algorithm, out: str | Path) -> dict:
             "prev": "concat(obs, action, [reward]) of the previous step",
             "inputs": ["obs [B, obs_dim]", "prev [B, obs_dim + act_dim + 1]", "h [B, *state_shape]",
                        "c [B, *state_shape]", "first [B] bool"], "outputs": ["action [B, act_dim]", "h", "c"]}
-    torch.export.save(program, str(out), extra_files={META_FILE: json.dumps(meta)})
+    from lcsac.atomic import replacing
+
+    with replacing(out) as tmp:
+        torch.export.save(program, str(tmp), extra_files={META_FILE: json.dumps(meta)})
     return meta

@@ -168,5 +168,9 @@ def annotate(episode: Episode) -> list:
 def write_gif(episodes: list[Episode], path: Path, fps: int = 30) -> int:
     """All episodes' annotated frames, one after another, as one GIF; returns the number of frames."""
     images = [image for ep in episodes for image in annotate(ep)]
-    images[0].save(path, save_all=True, append_images=images[1:], duration=round(1000 / fps), loop=0)
+    from lcsac.atomic import replacing
+
+    with replacing(path) as tmp:
+        images[0].save(tmp, format="GIF", save_all=True, append_images=images[1:], duration=round(1000 / fps),
+                       loop=0)
     return len(images)

@@ -40,6 +40,7 @@ from pathlib import Path
 
 import yaml
 
+from lcsac import atomic
 from lcsac.config import Config, ConfigError
 from lcsac.experiments.grid_state import checkpoint_meta, config_mismatch, record_failure, shorter, state_of
 from lcsac.training import lock
@@ -122,53 +123,69 @@ def select(runs: list[Run], patterns: list[str]) -> list[Run]:
 
 def run_one(run_dir: str, config: dict, threads: int) -> str:
     """Train (or resume) one run in its own process; returns its final status: trained, resumed, skipped,
-    or failed (the error recorded in the run's failed.json; nothing is raised, so no grid stops for it).
+    or failed (the error recorded in the run's failed.json, under the run's lock; nothing is raised, so no
+    grid stops for it).
 
-    A run locked by a live process of this host is `busy`. One locked from another host may be the lock
-    of a node that died (Ray then retries its task here at once): it is waited for until its heartbeat
-    is stale (`lock.STALE_S`), then taken over."""
+    A run locked by a live process of this host is `busy`, unless that process is a worker of a grid whose
+    runner is gone, on its way out: it is waited for (`STOPPING_WAIT_S`). One locked from another host may be
+    the lock of a node that died (Ray then retries its task here at once): it is waited for until its
+    heartbeat is stale (`lock.STALE_S`), then taken over."""
     path = Path(run_dir)
-    if _STOP is not None and _STOP.is_set():  # queued to this worker before the grid was stopped
+    if _stopped():  # queued to this worker before the grid was stopped, or its runner is gone
         return "stopped"
     patience = time.monotonic() + lock.STALE_S + 2 * lock.HEARTBEAT_S
+    grace = time.monotonic() + 2 * WATCH_S + 1  # a fresh orphan may not have said it is stopping yet
+    waiting, retries = None, 0
     while True:
         try:
-            with lock.hold(path):
+            with lock.hold(path) as held:
                 _TRAINING.set()
                 try:
-                    return _train_or_resume(path, config, threads)
+                    return _train_or_resume(path, config, threads, held)
                 finally:
                     _TRAINING.clear()
         except lock.LockError as e:  # another process is writing this run: not ours to record anything in
-            holder = lock.read_holder(path)
-            if holder and holder.get("host") != socket.gethostname() and time.monotonic() < patience:
+            found = lock.inspect(path / lock.LOCK_FILE)
+            local = found.holder is not None and found.holder.get("host") == socket.gethostname()
+            if found.stopping and waiting is None:
+                waiting = time.monotonic() + STOPPING_WAIT_S
+                print(f"lcsac: {path}: held by {lock.describe(found.holder)}, a worker of a stopped grid that "
+                      f"checkpoints on its way out; waiting for it (at most {STOPPING_WAIT_S:.0f} s)", flush=True)
+            retries += 1
+            released = found.kind == "free" and retries < 10  # (an unwritable directory is free too)
+            if released or (waiting is not None and time.monotonic() < waiting) or (
+                    local and found.kind == "live" and waiting is None and time.monotonic() < grace):
+                time.sleep(0.5)
+                continue
+            if found.holder and not local and time.monotonic() < patience:
                 time.sleep(lock.HEARTBEAT_S)
                 continue
             return f"busy: {e}"
-        except Exception as e:  # failed before training (a bad checkpoint, an env that cannot be made)
-            record_failure(path, e)
-            return "failed"
 
 
-def _train_or_resume(path: Path, config: dict, threads: int) -> str:
-    """`run_one`'s work, under the run's lock."""
+def _train_or_resume(path: Path, config: dict, threads: int, held: lock.DirectoryLock) -> str:
+    """`run_one`'s work, under the run's lock (`held`); an error is recorded while the lock is still ours."""
     from lcsac.experiments.sb3 import make_trainer
     from lcsac.training.trainer import Trainer
 
-    meta = checkpoint_meta(path)
-    state, config = state_of(meta), Config.from_dict({**config, "threads": threads})
-    mismatch = config_mismatch(meta, config)  # a partial run would resume with its own configuration
-    if mismatch:
-        record_failure(path, ConfigError(mismatch))
-        return "failed"
-    longer = {"steps": config.steps} if shorter(meta, config) else {}
-    if state == "complete" and not longer:
-        return "skipped"
-    (path / run_files.FAILED).unlink(missing_ok=True)  # a retry
-    model = make_trainer(config) if state == "new" else Trainer.load(path, resume=True, threads=threads, **longer)
     try:
+        meta = checkpoint_meta(path)
+        state, config = state_of(meta), Config.from_dict({**config, "threads": threads})
+        mismatch = config_mismatch(meta, config)  # a partial run would resume with its own configuration
+        if mismatch:
+            raise ConfigError(mismatch)
+        longer = {"steps": config.steps} if shorter(meta, config) else {}
+        if state == "complete" and not longer:
+            return "skipped"
+        held.check()
+        (path / run_files.FAILED).unlink(missing_ok=True)  # a retry
+        model = make_trainer(config) if state == "new" else Trainer.load(path, resume=True, threads=threads,
+                                                                          **longer)
         model.learn(out=path, progress=False)
-    except Exception as e:
+    except lock.LockError:
+        raise
+    except Exception as e:  # a bad checkpoint, an env that cannot be made, a run that raised
+        held.check()
         record_failure(path, e)
         return "failed"
     if model.interrupted:  # a stop signal: checkpointed at an episode end, to be resumed
@@ -207,11 +224,18 @@ def _plan(runs: list[Run], out: Path, progress: bool | None):
         if not complete or (not mismatch and shorter(meta, run.config)):  # new, partial, to extend
             todo.append(run)
             continue
+        try:
+            with lock.hold(path):  # the run's failure record is written by its lock's holder only
+                if mismatch:
+                    record_failure(path, ConfigError(mismatch))
+                else:
+                    (path / run_files.FAILED).unlink(missing_ok=True)
+        except lock.LockError as e:
+            _count(counts, out, run, f"busy: {e}")
+            continue
         if mismatch:
-            record_failure(path, ConfigError(mismatch))
             _count(counts, out, run, "failed")
         else:
-            (path / run_files.FAILED).unlink(missing_ok=True)
             counts["skipped"] += 1
     bar = tqdm(total=len(runs), initial=len(runs) - len(todo), unit="run",
                disable=None if progress is None else not progress)
@@ -220,29 +244,40 @@ def _plan(runs: list[Run], out: Path, progress: bool | None):
 
 
 _STOP = None  # in a local grid's worker: the runner's stop event (set: start no further run)
+_ORPHANED = threading.Event()  # in a worker: its runner is gone (start no further run)
 _TRAINING = threading.Event()  # in a worker: a run is training
+WATCH_S = 1.0  # how often a worker looks whether its runner is still there
+STOPPING_WAIT_S = 600.0  # how long a rerun waits for an orphaned worker to checkpoint its run and exit
+
+
+def _stopped() -> bool:
+    return _ORPHANED.is_set() or (_STOP is not None and _STOP.is_set())
 
 
 def _init_worker(stop) -> None:
     """Pool initializer: a worker leaves the terminal's process group, so a Ctrl-C reaches the runner alone,
     which passes it on as SIGTERM exactly once per Ctrl-C (the trainer's first signal checkpoints, a second
     stops at once), and sets `stop` so that a run already queued to the worker does not start. A watchdog
-    ends the worker when the runner is gone (killed): a run in progress first stops as on a Ctrl-C."""
+    ends the worker when the runner is gone (killed): it starts no further run, and a run in progress
+    first stops as on a Ctrl-C, its lock marked as stopping so that a rerun waits for it."""
     global _STOP
     os.setpgrp()
     _STOP = stop
     threading.Thread(target=_watch_runner, args=(os.getppid(),), daemon=True).start()
 
 
-def _watch_runner(runner: int, every: float = 1.0) -> None:
+def _watch_runner(runner: int) -> None:
     signalled = False
     while True:
-        time.sleep(every)
+        time.sleep(WATCH_S)
         if os.getppid() == runner:
             continue
+        _ORPHANED.set()
         if not _TRAINING.is_set():  # idle, or the run has checkpointed and returned: nobody waits for us
             os._exit(0)
         if not signalled:
+            for held in lock.held_locks():
+                held.mark_stopping()
             os.kill(os.getpid(), signal.SIGTERM)  # the trainer finishes the episode and checkpoints
             signalled = True
 
@@ -344,4 +379,4 @@ def run_ray(runs: list[Run], out: Path, workers: int, cores_per_run: int = 1, ad
 def write_record(spec: dict, scale: float, out: Path, only: list[str] | None = None) -> None:
     out.mkdir(parents=True, exist_ok=True)
     record = {**spec, "scale": scale, **({"only": list(only)} if only else {})}
-    (out / "experiment.yaml").write_text(yaml.safe_dump(record, sort_keys=False))
+    atomic.write_text(out / "experiment.yaml", yaml.safe_dump(record, sort_keys=False))

@@ -12,6 +12,7 @@ from pathlib import Path
 
 import yaml
 
+from lcsac import atomic
 from lcsac.config import Config
 from lcsac.experiments.plotting import read_eval
 from lcsac.training import lock
@@ -115,5 +116,5 @@ def record_failure(run_dir: Path, error: BaseException) -> None:
     text = f"{type(error).__name__}: {error}".strip().splitlines()[-1]
     trace = "".join(traceback.format_exception(type(error), error, error.__traceback__))[-4000:]
     run_dir.mkdir(parents=True, exist_ok=True)
-    (run_dir / run_files.FAILED).write_text(json.dumps({"error": text, "traceback": trace, "time": time.time(),
-                                                        "host": socket.gethostname()}, indent=1))
+    atomic.write_text(run_dir / run_files.FAILED, json.dumps({"error": text, "traceback": trace, "time": time.time(),
+                                                             "host": socket.gethostname()}, indent=1))

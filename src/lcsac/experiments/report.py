@@ -11,7 +11,6 @@ drift from its runs.
 from __future__ import annotations
 
 import csv
-import os
 import re
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass
@@ -19,7 +18,8 @@ from pathlib import Path
 
 import numpy as np
 
-from lcsac import figures
+from lcsac import atomic, figures
+from lcsac.atomic import replacing
 from lcsac.experiments.plotting import Curve, plot, read_eval, run_dirs
 
 COLUMNS = ("env", "algorithm", "seed", "step", "metric", "value")
@@ -47,12 +47,10 @@ def tidy_rows(results: Path, algorithms: dict[str, str], envs: dict[str, str] | 
 def write_table(path: Path, rows: Iterable[dict]) -> None:
     """A tidy table, sorted, written atomically (a reader never sees half of it)."""
     rows = sorted(rows, key=lambda r: (r["env"], r["algorithm"], r["metric"], r["seed"], r["step"]))
-    tmp = path.with_name(path.name + ".tmp")
-    with tmp.open("w", newline="") as f:
+    with replacing(path) as tmp, tmp.open("w", newline="") as f:
         writer = csv.DictWriter(f, COLUMNS)
         writer.writeheader()
         writer.writerows({**r, "value": f"{r['value']:.6g}"} for r in rows)
-    os.replace(tmp, path)
 
 
 def read_table(path: Path) -> list[dict]:
@@ -199,7 +197,5 @@ def report(root: Path, check: bool) -> list[str]:
         new, changed = render(text, data)
         differs += [f"{path.relative_to(root)}: {name}" for name in changed]
         if changed and not check:
-            tmp = path.with_name(path.name + ".tmp")
-            tmp.write_text(new)
-            os.replace(tmp, path)
+            atomic.write_text(path, new)
     return differs

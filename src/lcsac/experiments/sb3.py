@@ -79,17 +79,18 @@ class Baseline:
         """Train and evaluate; `out` (locked while written) receives the same files as an lcsac run."""
         if out is None:
             return self._learn(None)
-        with lock.hold(out):
-            return self._learn(Path(out))
+        with lock.hold(out) as held:
+            return self._learn(Path(out), held.check)
 
-    def _learn(self, out: Path | None) -> list[dict]:
+    def _learn(self, out: Path | None, guard=None) -> list[dict]:
         cfg = self.config
         logger = None
         if out is not None:
             out = Path(out)
             out.mkdir(parents=True, exist_ok=True)
+            guard()
             cfg.to_yaml(out / run_files.CONFIG)
-            logger = RunLogger(out, ["steps_per_s"])
+            logger = RunLogger(out, ["steps_per_s"], guard=guard)
         start = time.perf_counter()
 
         def log_eval() -> None:
@@ -109,6 +110,7 @@ class Baseline:
         if logger:
             weights = {k: v.detach().cpu() for k, v in self.model.policy.state_dict().items()}
             checkpoint.save(out / run_files.CHECKPOINT, {"policy": weights},  # the same atomic, pickle-free format
-                            {"step": self.step, "complete": True, "config": cfg.saved_dict(), "baseline": cfg.algo})
+                            {"step": self.step, "complete": True, "config": cfg.saved_dict(), "baseline": cfg.algo},
+                            guard=guard)
             logger.close()
         return self.eval_history

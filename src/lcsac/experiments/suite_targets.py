@@ -23,6 +23,7 @@ from pathlib import Path
 import numpy as np
 import yaml
 
+from lcsac import atomic
 from lcsac.config import ConfigError
 from lcsac.experiments.plotting import METRICS, read_eval, run_dirs
 from lcsac.figures import pyplot, save
@@ -273,7 +274,7 @@ def write(results: Path, references: list[Path], metric: str = "return", roles: 
            for r in reference_falls([results, *references], roles, metric)])
     save(figure(table), results / "targets.png", formats=(".png",))
     refs = "".join(f" `{r}`" for r in references)
-    (results / "targets.md").write_text(
+    atomic.write_text(results / "targets.md",
         f"# {results.name}: the suite's targets ({metric})\n\n{text}\n\n![targets](targets.png)\n\n"
         f"Values at SAC's final step (seeds and variants short of it are left out). *gap closed*: (candidate − SAC) / "
         f"(oracle − SAC), target "

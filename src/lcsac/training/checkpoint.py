@@ -12,6 +12,7 @@ from __future__ import annotations
 import json
 import os
 import shutil
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -34,8 +35,12 @@ def _fsync_write(path: Path, write) -> None:
         os.fsync(handle.fileno())
 
 
-def save(directory: Path, state: dict, meta: dict, arrays: dict[str, np.ndarray] | None = None) -> None:
-    """Write a complete checkpoint to `directory`, atomically replacing any previous one."""
+def save(directory: Path, state: dict, meta: dict, arrays: dict[str, np.ndarray] | None = None,
+         guard: Callable[[], None] | None = None) -> None:
+    """Write a complete checkpoint to `directory`, atomically replacing any previous one; `guard` (the
+    lock's check) is called before anything is written and again before the swap."""
+    if guard is not None:
+        guard()
     tmp, old = directory.with_name(directory.name + TMP), directory.with_name(directory.name + OLD)
     shutil.rmtree(tmp, ignore_errors=True)
     tmp.mkdir(parents=True)
@@ -45,6 +50,8 @@ def save(directory: Path, state: dict, meta: dict, arrays: dict[str, np.ndarray]
     meta = {"format_version": FORMAT_VERSION, **meta}
     _fsync_write(tmp / META, lambda h: h.write(json.dumps(meta).encode()))
     _fsync_dir(tmp)
+    if guard is not None:
+        guard()
     if directory.exists():
         shutil.rmtree(old, ignore_errors=True)
         os.replace(directory, old)

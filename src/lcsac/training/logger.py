@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import csv
 import os
+from collections.abc import Callable
 from pathlib import Path
 
 from lcsac.training.run_dir import EVAL, TENSORBOARD, TRAIN
@@ -14,11 +15,13 @@ EVAL_COLUMNS = ["step", "return_mean", "return_std", "success_mean", "probe_r2",
 class RunLogger:
     """Appends rows to the run's CSV files (flushed at once, so a crash loses nothing written).
 
+    `guard` (the run lock's check) is called before each row: a process that lost the lock writes none.
     `keep_rows=(eval_rows, train_rows)` resumes: each file is cut back to that many data rows (the rows
     a checkpoint knows about) and continued, so no row is duplicated or missing.
     """
 
-    def __init__(self, out: Path, train_columns: list[str], keep_rows: tuple[int, int] | None = None) -> None:
+    def __init__(self, out: Path, train_columns: list[str], keep_rows: tuple[int, int] | None = None,
+                 guard: Callable[[], None] | None = None) -> None:
         from tensorboardX import SummaryWriter  # imported here: only runs with an output directory log
 
         self.train_columns = ["step", *train_columns]
@@ -26,6 +29,7 @@ class RunLogger:
         self._eval = self._open(out / EVAL, EVAL_COLUMNS, keep_eval)
         self._train = self._open(out / TRAIN, self.train_columns, keep_train)
         self.rows = list(keep_rows) if keep_rows is not None else [0, 0]
+        self.guard = guard  # the run lock's check, before every row
         self.tb = SummaryWriter(logdir=str(out / TENSORBOARD))
 
     @staticmethod
@@ -56,8 +60,9 @@ class RunLogger:
             if value is not None:
                 self.tb.add_scalar(f"train/{key}", value, step)
 
-    @staticmethod
-    def _write(target, values: list) -> None:
+    def _write(self, target, values: list) -> None:
+        if self.guard is not None:
+            self.guard()
         handle, writer = target
         writer.writerow(["" if v is None else (f"{v:.6g}" if isinstance(v, float) else v) for v in values])
         handle.flush()

@@ -9,6 +9,7 @@ name (the update statistics, tensors, go into agent.pt), and `restore_run` reads
 from __future__ import annotations
 
 import dataclasses
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -49,9 +50,9 @@ class RunState:
 
 
 def save_run(directory: Path, run: RunState, algorithm: Algorithm, config: Config,
-             generators: dict[str, np.random.Generator]) -> None:
+             generators: dict[str, np.random.Generator], guard: Callable[[], None]) -> None:
     """A full checkpoint: the algorithm (networks, optimisers, its counters, its replay buffers), the run
-    state and every RNG state."""
+    state and every RNG state; `guard` raises where the directory's lock is no longer ours."""
     from lcsac import __version__
 
     state = {"agent": algorithm.state_dict(), "torch_rng": torch.get_rng_state(),
@@ -63,7 +64,7 @@ def save_run(directory: Path, run: RunState, algorithm: Algorithm, config: Confi
             "rng": rng}
     arrays = {f"{name}/{k}": v for name, buffer in algorithm.replay_buffers().items()
               for k, v in buffer.state_dict().items()}
-    checkpoint.save(directory, state, meta, arrays)
+    checkpoint.save(directory, state, meta, arrays, guard)
 
 
 def restore_run(state: dict, meta: dict, arrays: dict[str, np.ndarray] | None, algorithm: Algorithm,

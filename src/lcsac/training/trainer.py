@@ -134,12 +134,13 @@ class Trainer:
         """
         if out is None:
             return self._learn(None, progress)
-        with lock.hold(out):
-            return self._learn(Path(out), progress)
+        with lock.hold(out) as held:
+            return self._learn(Path(out), progress, held.check)
 
-    def _learn(self, out: Path | None, progress: bool | None) -> list[dict]:
+    def _learn(self, out: Path | None, progress: bool | None, guard=None) -> list[dict]:
+        """`guard`: raises unless `out`'s lock is still this process's; called before every write there."""
         cfg, run = self.config, self.run
-        logger = self._start_logging(out) if out is not None else None
+        logger = self._start_logging(out, guard) if out is not None else None
         self._start = time.perf_counter()
         bar = tqdm(total=cfg.steps, initial=run.step, unit="step", dynamic_ncols=True, smoothing=0.05,
                    disable=None if progress is None else not progress)
@@ -164,9 +165,9 @@ class Trainer:
                         break
                     if run.step >= run.next_checkpoint:
                         run.next_checkpoint += cfg.checkpoint_every
-                        self._save(out / run_files.CHECKPOINT, logger)
+                        self._save(out / run_files.CHECKPOINT, logger, guard)
             if out is not None:
-                self._save(out / run_files.CHECKPOINT, logger)
+                self._save(out / run_files.CHECKPOINT, logger, guard)
         finally:
             bar.close()
             if restore:
@@ -269,19 +270,21 @@ class Trainer:
                   f"{std:.2g}): the actor and critics get near-constant inputs; see README, 'A tanh context can "
                   "die'", file=sys.stderr)
 
-    def _start_logging(self, out: Path) -> RunLogger:
+    def _start_logging(self, out: Path, guard) -> RunLogger:
         out.mkdir(parents=True, exist_ok=True)
+        guard()
         self.config.to_yaml(out / run_files.CONFIG)
         columns = [*self.algorithm.stat_columns, "episode_return", "steps_per_s"]
-        return RunLogger(out, columns, keep_rows=self.run.log_rows)
+        return RunLogger(out, columns, keep_rows=self.run.log_rows, guard=guard)
 
     # ------------------------------------------------------------------ checkpoints
-    def _save(self, directory: Path, logger: RunLogger | None) -> None:
-        """A full checkpoint (only at an episode end, or at the very end of the run)."""
+    def _save(self, directory: Path, logger: RunLogger | None, guard) -> None:
+        """A full checkpoint (only at an episode end, or at the very end of the run), written only while
+        `guard` finds the lock held."""
         if logger is not None:
             self.run.log_rows = list(logger.rows)
         self.run.wall_s, self._start = self._wall(), time.perf_counter()  # fold this session's time in
-        save_run(directory, self.run, self.algorithm, self.config, self._generators())
+        save_run(directory, self.run, self.algorithm, self.config, self._generators(), guard)
 
     def _generators(self) -> dict[str, np.random.Generator]:
         return {"env": self.env.unwrapped.np_random, "env_action": self.env.action_space.np_random,
@@ -289,8 +292,16 @@ class Trainer:
                 "eval_action": self.eval_env.action_space.np_random}
 
     def save(self, directory: str | Path) -> None:
-        """Save this model's full state (networks, optimisers, buffers, RNG states) to `directory`."""
-        self._save(Path(directory), None)
+        """Save this model's full state (networks, optimisers, buffers, RNG states) to `directory`, under
+        the lock of the run it is in (`RUN/checkpoint`) or else its own (beside it: the save replaces it)."""
+        directory = Path(directory)
+        if (directory / run_files.CONFIG).exists():
+            raise ConfigError(f"{directory}: is a run directory, which a checkpoint would replace; save into "
+                              f"{directory / run_files.CHECKPOINT}")
+        in_run = (directory.parent / run_files.CONFIG).exists()
+        with (lock.hold(directory.parent) if in_run else
+              lock.DirectoryLock(directory.parent, name=f".{directory.name}{lock.LOCK_FILE}")) as held:
+            self._save(directory, None, held.check)
 
     @classmethod
     def load(cls, run_dir: str | Path, device: str | None = None, resume: bool = False,
