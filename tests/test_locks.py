@@ -306,3 +306,61 @@ def test_a_grid_worker_whose_runner_was_killed_checkpoints_and_exits(tmp_path):
     assert not (run / ".lock").exists()  # released, not left behind by a dead process
     assert grid_state.status(run) == "partial"
     assert grid_state.run_status(run)["step"] > first  # checkpointed again on its way out
+
+
+@pytest.mark.slow
+def test_a_killed_grid_run_again_at_once_waits_for_its_orphans_and_nothing_fails(tmp_path):
+    """The runner and its process group SIGKILLed mid-grid (4 runs, 2 workers): the orphaned workers start
+    no further run, checkpoint theirs (their locks marked stopping) and exit; the grid run again at once
+    waits for them instead of recording a failure, and completes every run, each written by one process
+    at a time."""
+    out = tmp_path / "results"
+    spec = {"name": "orphans", "steps": 3000, "eval_every": 250, "seeds": 2, "base": GRID_BASE,
+            "envs": ["lcsac/PointGoal-v0"], "variants": {"SAC": {"algo": "sac"}, "SAC2": {"algo": "sac"}}}
+    (tmp_path / "grid.yaml").write_text(yaml.safe_dump(spec))
+    args = [*CLI, "run", str(tmp_path / "grid.yaml"), "--out", str(out), "--workers", "2"]
+    runner = subprocess.Popen(args, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
+
+    def rows() -> int:
+        return sum(len(p.read_text().splitlines()) - 1 for p in out.rglob("eval.csv"))
+
+    deadline = time.time() + 120
+    while time.time() < deadline and rows() < 10:
+        time.sleep(0.05)
+    orphans = [h["pid"] for p in out.glob("*/*/seed*") if (h := lock.read_holder(p))]
+    assert len(orphans) == 2, orphans
+    os.killpg(runner.pid, signal.SIGKILL)
+    runner.wait()
+    again = subprocess.run(args, capture_output=True, text=True, timeout=600)
+    assert again.returncode == 0, again.stderr
+    counts = json.loads(again.stdout.splitlines()[-1])
+    assert (counts["failed"], counts["busy"], counts["resumed"], counts["trained"]) == (0, 0, 2, 2), again.stderr
+    assert [row["state"] for row in grid_state.grid_status(out)] == ["complete"] * 4
+    for path in out.rglob("eval.csv"):
+        steps = [int(line.split(",")[0]) for line in path.read_text().splitlines()[1:]]
+        assert steps == list(range(0, 3001, 250)), path  # no row twice, none missing
+    for pid in orphans:
+        stat = Path(f"/proc/{pid}/stat")
+        assert not stat.exists() or stat.read_text().rsplit(")", 1)[1].split()[0] == "Z"
+
+
+def test_a_run_held_by_a_stopping_worker_is_waited_for_then_trained(tiny, tmp_path, capsys):
+    """What a rerun's worker does with a run whose lock an orphaned worker holds, marked stopping: it says
+    so and waits (rather than recording it busy), then trains the run once the lock is released."""
+    run = tmp_path / "run"
+    ready_r, ready_w = os.pipe()
+    pid = os.fork()
+    if pid == 0:  # the orphan: holds the lock, says it is stopping, lets go after a second
+        held = DirectoryLock(run).acquire()
+        held.mark_stopping()
+        os.write(ready_w, b"x")
+        time.sleep(1.0)
+        held.release()
+        os._exit(0)
+    os.read(ready_r, 1)
+    assert grid_state.run_status(run)["holder"].endswith(", stopping")
+    started = time.monotonic()
+    assert experiments.run_one(str(run), tiny(algo="sac", steps=300).to_dict(), 1) == "trained"
+    assert time.monotonic() - started > 0.5
+    os.waitpid(pid, 0)
+    assert "a worker of a stopped grid that checkpoints on its way out; waiting for it" in capsys.readouterr().out
