@@ -114,7 +114,7 @@ def test_probe_floor_is_a_frozen_random_encoder_on_the_same_episodes(tmp_path, c
     capsys.readouterr()
     rows = []
     for target in (run, run, sac):
-        assert main(["probe", str(target), "--episodes", "6", "--floor", "--out", str(tmp_path / "c.png")]) == 0
+        assert main(["probe", str(target), "--episodes", "6", "--floor"]) == 0
         rows.append(json.loads(capsys.readouterr().out))
     assert -1.0 <= rows[0]["probe_floor"] <= 1.0 and rows[0]["probe_floor"] != rows[0]["probe_r2"]
     assert rows[1] == rows[0]  # the floor encoder is fixed by the run's seed
@@ -123,6 +123,8 @@ def test_probe_floor_is_a_frozen_random_encoder_on_the_same_episodes(tmp_path, c
     assert rows[2]["probe_r2"] is None and -1.0 <= rows[2]["probe_floor"] <= 1.0  # SAC: the floor alone
     without = main(["probe", str(run), "--episodes", "6", "--out", str(tmp_path / "d.png")])
     assert without == 0 and "probe_floor" not in json.loads(capsys.readouterr().out)
+    assert json.loads((run / "probe.json").read_text()) == rows[1]  # elsewhere: the run is left as it was
+    assert "probe_floor" not in json.loads((tmp_path / "d.json").read_text())
 
 
 def test_eval_on_another_env_id_with_the_same_spaces(tmp_path, capsys):

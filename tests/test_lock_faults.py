@@ -58,6 +58,10 @@ def test_an_empty_lock_in_a_complete_run_no_longer_blocks_resume(tiny, tmp_path,
     age(run / LOCK_FILE, lock.UNREADABLE_S + 1)
     assert main(["train", "--resume", str(run), "--steps", "400", "--quiet"]) == 0
     assert json.loads(capsys.readouterr().out.splitlines()[-1])["step"] == 400
+    stale_record(run)  # a SIGKILLed writer's whole record: stale, not running
+    assert main(["status", str(run)]) == 0
+    line = capsys.readouterr().out
+    assert " complete " in line and "stale lock of pid" in line and "the next writer takes it over" in line
 
 
 def _killed_at(directory: Path, point: str, seed_stale: bool) -> None:
