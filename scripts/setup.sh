@@ -12,7 +12,8 @@ python -m pip install -q --upgrade pip
 python -m pip install -q "torch==2.13.0"
 python -m pip install -q -e ".[test]"
 # Offscreen rendering for `lcsac rollout` on MuJoCo and Meta-World (MuJoCo's EGL backend on Mesa's software
-# renderer). Optional: without it everything else works and rollout says in one line what is missing.
+# renderer). The rollout tests need it; without it everything else works and rollout says in one line what
+# is missing.
 if ! MUJOCO_GL=egl python -c "import mujoco; mujoco.GLContext(8, 8).make_current()" >/dev/null 2>&1; then
   GL_PACKAGES="libegl1 libegl-mesa0 libgl1-mesa-dri libosmesa6"
   if command -v apt-get >/dev/null 2>&1 && [ "$(id -u)" = 0 ]; then

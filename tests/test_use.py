@@ -3,12 +3,13 @@
 import json
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
 import torch
 
-from lcsac import Trainer
+from lcsac import Config, Trainer
 from lcsac.cli import main
 from lcsac.evaluation.evaluate import evaluate, make_eval_env
 from lcsac.evaluation.export import export_policy
@@ -99,21 +100,41 @@ def test_rollout_picture_has_one_trajectory_per_episode(tiny, tmp_path, capsys):
     assert out["episodes"] == 3 and (tmp_path / "run" / "rollout.png").stat().st_size > 10_000
 
 
-def test_mujoco_rollout_writes_a_video_with_one_frame_per_step(tiny, tmp_path, capsys):
+def video_frames(path: Path) -> tuple[tuple[int, int], str, int]:
+    """(width, height), codec and frame count of a video, read back with FFmpeg."""
+    import imageio_ffmpeg
+
+    reader = imageio_ffmpeg.read_frames(str(path))
+    meta = next(reader)
+    return meta["size"], meta["codec"], sum(1 for _ in reader)
+
+
+def test_mujoco_rollout_writes_an_mp4_with_one_frame_per_step_and_a_gif_by_option(tiny, tmp_path, capsys):
     run = tmp_path / "hc"
     Trainer(tiny(algo="sac", env="HalfCheetah-v5", steps=30, update_start=1000, max_episode_steps=10,
                eval_every=10_000, eval_episodes=1)).learn(out=run)
-    code = main(["rollout", str(run), "--episodes", "2"])
+    code = main(["rollout", str(run), "--episodes", "2"])  # no GL backend fails here: the set-up installs one
     captured = capsys.readouterr()
-    if code == 1 and "no OpenGL backend" in captured.err:
-        assert captured.err.count("\n") == 1  # one line, not a traceback
-        pytest.skip(captured.err.strip())
     assert code == 0, captured.err
+    assert video_frames(run / "rollout.mp4") == ((320, 240), "h264", 2 * 11)  # each episode: start + 10 steps
+    assert json.loads(captured.out)["frames"] == 22
+    assert main(["rollout", str(run), "--episodes", "1", "--out", str(tmp_path / "r.gif")]) == 0
     from PIL import Image
 
-    with Image.open(run / "rollout.gif") as gif:
-        assert gif.n_frames == 2 * 11  # each episode: its start and 10 steps
-    assert json.loads(captured.out)["frames"] == 22
+    with Image.open(tmp_path / "r.gif") as gif:
+        assert gif.n_frames == 11
+    assert main(["rollout", str(run), "--out", str(tmp_path / "r.avi")]) == 2
+    assert "a video (.mp4, .gif)" in capsys.readouterr().err
+
+
+@pytest.mark.slow
+def test_a_metaworld_episode_as_mp4_is_a_valid_video_under_2_mb(tmp_path, capsys):
+    run = tmp_path / "reach"
+    Trainer(Config(algo="sac", env="metaworld/reach-v3-10", steps=30, update_start=1000, eval_every=10_000,
+                   eval_episodes=1, hidden_sizes=[32, 32], threads=1)).learn(out=run)
+    assert main(["rollout", str(run), "--episodes", "1"]) == 0, capsys.readouterr().err
+    assert video_frames(run / "rollout.mp4") == ((320, 240), "h264", 501)  # the start and 500 steps
+    assert (run / "rollout.mp4").stat().st_size < 2 * 2**20
 
 
 EXPORTED = """
@@ -161,6 +182,18 @@ def test_the_export_runs_without_lcsac_and_gives_the_same_actions(tiny, tmp_path
                              str(tmp_path / "steps.json")], capture_output=True, text=True, cwd=tmp_path)
     assert result.returncode == 0, result.stderr
     np.testing.assert_allclose(np.array(json.loads(result.stdout)), np.array(expected), atol=1e-6)
+    extra = {"lcsac.json": ""}
+    torch.export.load(tmp_path / "policy.pt2", extra_files=extra)
+    meta = json.loads(extra["lcsac.json"])  # what a caller feeding it from the raw env is told
+    env = make_eval_env(model.config)
+    assert meta["observation_space"]["shape"] == list(env.observation_space.shape)
+    assert meta["action_space"]["low"] == env.action_space.low.tolist()
+    assert meta["history_length"] == fields.get("history_length", 0)
+    kind = {"lcsac": "encoder", "rsac": "encoder"}.get(algo, "raw" if fields else "none")
+    assert meta["history"]["kind"] == kind
+    if kind == "raw":
+        assert meta["history"]["history_length"] == 2 and meta["state_shape"] == [2, env.observation_space.shape[0]
+                                                                                  + env.action_space.shape[0] + 1]
 
 
 def test_policy_runs_on_cuda_where_there_is_one(tiny):

@@ -50,6 +50,7 @@ class Algorithm(ABC):
     def __init__(self, config: Config, observation_space: gym.spaces.Box, action_space: gym.spaces.Box) -> None:
         self.config = config
         self.device = torch.device(config.device)
+        self.observation_space, self.action_space = observation_space, action_space
         self.obs_dim = int(np.prod(observation_space.shape))
         self.act_dim = int(np.prod(action_space.shape))
         self.rng = np.random.default_rng(config.seed)  # mini-batch sampling

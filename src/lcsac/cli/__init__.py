@@ -114,12 +114,13 @@ def build_parser() -> argparse.ArgumentParser:
                     "episodes (probe_floor): what the task gives away untrained")
 
     ro = sub.add_parser("rollout", help="episodes of a trained agent to look at: trajectories coloured by hidden "
-                        "task (point tasks) or an annotated GIF rendered offscreen (MuJoCo, Meta-World)")
+                        "task (point tasks) or an annotated MP4 (or GIF) rendered offscreen (MuJoCo, Meta-World)")
     ro.add_argument("run_dir", type=Path)
     ro.add_argument("--episodes", type=int, default=10, help="episodes (default: 10)")
     ro.add_argument("--out", type=Path, default=None,
-                    help="figure (.png) or video (.gif) path (default: RUN_DIR/rollout.png or .gif, under the "
-                         "run's lock; elsewhere, a run still training can be rolled out)")
+                    help="figure (.png, point tasks) or video path: .mp4 (H.264) or .gif (default: "
+                         "RUN_DIR/rollout.png or .mp4, under the run's lock; elsewhere, a run still training can "
+                         "be rolled out)")
     ro.add_argument("--device", default=None, help="torch device (default: the run's)")
     ro.add_argument("--env", default=None, help=ENV_HELP)
 

@@ -13,6 +13,7 @@ import numpy as np
 
 from lcsac import atomic
 from lcsac.config import ConfigError
+from lcsac.evaluation.rollout import VIDEO_FORMATS
 from lcsac.training import lock
 from lcsac.training import run_dir as run_files
 from lcsac.training.trainer import Trainer
@@ -83,6 +84,9 @@ def _eval(args: argparse.Namespace) -> int:
 def rollout_command(args: argparse.Namespace) -> int:
     if args.episodes < 1:
         raise ConfigError(f"--episodes={args.episodes}: must be >= 1")
+    if args.out is not None and args.out.suffix not in (".png", *VIDEO_FORMATS):
+        raise ConfigError(f"--out {args.out}: a rollout is a figure (.png, point tasks) or a video "
+                          f"({', '.join(VIDEO_FORMATS)})")
     with writing(args.run_dir, args.out or args.run_dir):
         return _rollout(args)
 
@@ -109,8 +113,8 @@ def _rollout(args: argparse.Namespace) -> int:
         return 1
     episodes = rollout.run_episodes(policy, env, args.episodes, render)
     render.close()
-    out = (args.out or args.run_dir / "rollout.gif").with_suffix(".gif")
-    frames = rollout.write_gif(episodes, out)
+    out = args.out or args.run_dir / "rollout.mp4"
+    frames = rollout.write_video(episodes, out)
     print(json.dumps({"episodes": len(episodes), "return_mean": float(np.mean([e.total for e in episodes])),
                       "frames": frames, "video": str(out)}))
     return 0

@@ -214,6 +214,10 @@ class EncoderStep(nn.Module):
         self.register_buffer("start_h", h.detach().clone().cpu())
         self.register_buffer("start_c", c.detach().clone().cpu())
         self.register_buffer("start_context", start_context.cpu())
+        slots = "h[:, i] and c[:, i] are the LSTM states of the window started i steps ago (l slots)" if \
+            self.window else "h[:, 0] and c[:, 0] are the LSTM state carried over the episode"
+        self.layout = {"kind": "encoder", "mode": history.mode, "window": int(h.shape[0]) if self.window else None,
+                       "state": slots}
 
     def forward(self, prev: Tensor, h: Tensor, c: Tensor, first: Tensor) -> tuple[Tensor, Tensor, Tensor]:
         batch, slots = prev.shape[0], h.shape[1]
@@ -277,6 +281,9 @@ class RawHistoryStep(nn.Module):
         super().__init__()
         self.register_buffer("start_h", torch.zeros(length, transition_dim))
         self.register_buffer("start_c", torch.zeros(1, 1))
+        self.layout = {"kind": "raw", "history_length": length,
+                       "state": "h[:, i] is the transition (s, a, r) of step t-K+i, oldest first, zeros before "
+                                "the episode's start; the context is h flattened; c is unused"}
 
     def forward(self, prev: Tensor, h: Tensor, c: Tensor, first: Tensor) -> tuple[Tensor, Tensor, Tensor]:
         h = torch.cat([h[:, 1:], prev[:, None]], 1)
@@ -312,6 +319,7 @@ class NoContextStep(nn.Module):
         super().__init__()
         self.register_buffer("start_h", torch.zeros(1, 1))
         self.register_buffer("start_c", torch.zeros(1, 1))
+        self.layout = {"kind": "none", "state": "h and c are unused (pass zeros)"}
 
     def forward(self, prev: Tensor, h: Tensor, c: Tensor, first: Tensor) -> tuple[Tensor, Tensor, Tensor]:
         return prev[:, :0], h, c

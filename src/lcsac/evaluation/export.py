@@ -10,7 +10,8 @@ without lcsac.
 
 The recurrent state is explicit: `h`, `c` [B, *state_shape] go in and come out: for an encoder's context the
 LSTM states of the l windows in flight (LC-SAC) or the carried LSTM state (rsac), for raw-history SAC the
-last K transitions (in h), for SAC a dummy. The action is the deterministic one `lcsac eval` takes, and
+last K transitions (in h), for SAC a dummy; `history` in lcsac.json says which, with the observation and
+action spaces. The action is the deterministic one `lcsac eval` takes, and
 equals `Policy.act`'s to 1e-6.
 """
 
@@ -19,6 +20,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+import numpy as np
 import torch
 
 from lcsac.algorithms.base import Algorithm
@@ -38,8 +40,11 @@ def export_policy(algorithm: Algorithm, out: str | Path) -> dict:
     with torch.no_grad():
         program = torch.export.export(module, example, dynamic_shapes=shapes)
     meta = {"algo": cfg.algo, "env": cfg.env, "obs_dim": obs_dim, "act_dim": act_dim,
-            "history_length": cfg.history_length, "state_shape": list(state),
-            "prev": "concat(obs, action, [reward]) of the previous step",
+            "observation_space": _box(algorithm.observation_space), "action_space": _box(algorithm.action_space),
+            "history_length": cfg.history_length, "history": _layout(module.context_step),
+            "state_shape": list(state),
+            "prev": "concat(obs, action, [reward]) of the previous step: the env's raw observation (float32), "
+                    "the action the policy gave, the reward the env returned; zeros where first",
             "inputs": ["obs [B, obs_dim]", "prev [B, obs_dim + act_dim + 1]", "h [B, *state_shape]",
                        "c [B, *state_shape]", "first [B] bool"], "outputs": ["action [B, act_dim]", "h", "c"]}
     from lcsac.atomic import replacing
@@ -47,3 +52,13 @@ def export_policy(algorithm: Algorithm, out: str | Path) -> dict:
     with replacing(out) as tmp:
         torch.export.save(program, str(tmp), extra_files={META_FILE: json.dumps(meta)})
     return meta
+
+
+def _box(space) -> dict:
+    return {"shape": list(space.shape), "dtype": str(space.dtype), "low": np.asarray(space.low).tolist(),
+            "high": np.asarray(space.high).tolist()}
+
+
+def _layout(step) -> dict:
+    """How the recurrent state h, c is laid out for this history (the step's own description)."""
+    return dict(getattr(step, "layout", {"kind": type(step).__name__}))

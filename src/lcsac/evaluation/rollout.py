@@ -2,8 +2,8 @@
 
 Point tasks (`lcsac/PointGoal-v0`, `lcsac/PointDynamics-v0`) give one picture of every episode's trajectory
 coloured by its hidden task, goals marked, so that identify-then-go (or its absence) shows at a glance.
-MuJoCo and Meta-World give a GIF rendered offscreen (MuJoCo's EGL or OSMesa backend, `MUJOCO_GL`), with the
-step, the return so far and the hidden task written on every frame.
+MuJoCo and Meta-World give a video rendered offscreen (MuJoCo's EGL or OSMesa backend, `MUJOCO_GL`), with the
+step, the return so far and the hidden task written on every frame: an H.264 MP4, or a GIF where asked.
 """
 
 from __future__ import annotations
@@ -165,12 +165,29 @@ def annotate(episode: Episode) -> list:
     return images
 
 
-def write_gif(episodes: list[Episode], path: Path, fps: int = 30) -> int:
-    """All episodes' annotated frames, one after another, as one GIF; returns the number of frames."""
-    images = [image for ep in episodes for image in annotate(ep)]
+VIDEO_FORMATS = (".mp4", ".gif")
+
+
+def write_video(episodes: list[Episode], path: Path, fps: int = 30) -> int:
+    """All episodes' annotated frames, one after another, as one video: H.264 MP4 (through imageio-ffmpeg's
+    own FFmpeg; about 1/30 of the GIF's size) or, for a `.gif` path, a GIF. Returns the number of frames."""
     from lcsac.atomic import replacing
 
+    images = [image for ep in episodes for image in annotate(ep)]
     with replacing(path) as tmp:
-        images[0].save(tmp, format="GIF", save_all=True, append_images=images[1:], duration=round(1000 / fps),
-                       loop=0)
+        if path.suffix == ".gif":
+            images[0].save(tmp, format="GIF", save_all=True, append_images=images[1:],
+                           duration=round(1000 / fps), loop=0)
+        else:
+            import imageio_ffmpeg
+
+            width, height = images[0].size  # yuv420p wants even sides: an odd one is padded by FFmpeg's filter
+            writer = imageio_ffmpeg.write_frames(str(tmp), (width, height), fps=fps, codec="libx264",
+                                                 pix_fmt_out="yuv420p", macro_block_size=2, quality=None,
+                                                 output_params=["-crf", "28", "-preset", "medium",
+                                                                "-movflags", "+faststart", "-f", "mp4"])
+            writer.send(None)
+            for image in images:
+                writer.send(np.ascontiguousarray(np.asarray(image.convert("RGB"))))
+            writer.close()
     return len(images)
