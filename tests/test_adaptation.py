@@ -1,0 +1,120 @@
+"""The adaptation report: changes found where the env makes them, episodes paired across agents, and an
+adaptation time that is the delay a scripted agent was given."""
+
+import math
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+from lcsac.envs.point_dynamics import PointDynamicsEnv
+from lcsac.evaluation import adaptation
+from lcsac.evaluation.adaptation import Trace, adaptation_time, mean_curve, paired, run_episodes, segments
+
+
+class Scripted:
+    """A policy that reads the env's hidden dynamics (θ, g) and its goal: `delay=k` acts as the oracle from
+    the k-th step after each change and pushes one fixed way before; `delay=None` ignores the dynamics
+    (assumes θ = 0, g = 1); `random=True` acts at random (the weak reference, standing in for SAC)."""
+
+    def __init__(self, env: PointDynamicsEnv, delay: int | None = 0, random: bool = False) -> None:
+        self.env, self.delay, self.random = env, delay, random
+        self.rng = np.random.default_rng(0)
+
+    def reset(self, obs) -> None:
+        self.task, self.since = None, 0
+
+    def act(self, obs) -> np.ndarray:
+        env = self.env
+        task = (env._theta, env._gain)  # the dynamics in force at this step
+        self.since = 0 if task != self.task else self.since + 1
+        self.task = task
+        if self.random:
+            return self.rng.uniform(-1, 1, 2).astype(np.float32)
+        want = (env._goal - env._pos) / env.step_size  # the displacement to the goal, in action units
+        if self.delay is None:
+            return np.clip(want, -1, 1).astype(np.float32)
+        if self.since < self.delay:
+            return np.array([0.5, 0.0], np.float32)
+        c, s = math.cos(-env._theta), math.sin(-env._theta)
+        return np.clip(np.array([c * want[0] - s * want[1], s * want[0] + c * want[1]]) / env._gain, -1, 1
+                       ).astype(np.float32)
+
+    def observe(self, reward, obs) -> None:
+        pass
+
+
+def curves(delay, random=False, episodes=40):
+    env = PointDynamicsEnv(every=25, step_size=16.0)  # one step reaches any goal: the delay shows at once
+    traces = run_episodes(Scripted(env, delay, random), env, episodes, seed=123)
+    return traces, {kind: mean_curve(parts) for kind, parts in segments(traces).items()}
+
+
+def test_an_agent_that_acts_as_the_oracle_k_steps_after_each_change_adapts_in_k_steps():
+    sac_traces, sac = curves(0, random=True)
+    oracle_traces, oracle = curves(0)
+    assert paired(sac_traces, oracle_traces) is None  # the same changes for every agent
+    for k in (1, 4, 9):
+        traces, agent = curves(k)
+        assert paired(traces, oracle_traces) is None
+        for kind in ("start", "within"):
+            found = adaptation_time(agent[kind], sac[kind], oracle[kind])
+            assert found is not None and abs(found - k) <= 1, (k, kind, found)
+    _, ignoring = curves(None)
+    for kind in ("start", "within"):
+        assert adaptation_time(ignoring[kind], sac[kind], oracle[kind]) is None
+        assert adaptation_time(oracle[kind], sac[kind], oracle[kind]) == 0
+        assert adaptation_time(sac[kind], sac[kind], oracle[kind]) is None
+
+
+class KnownChanges(gym.Env):
+    """A 30-step episode whose hidden task changes at steps 7 and 19 (the reward is the step's task)."""
+
+    observation_space = gym.spaces.Box(-1, 1, (1,))
+    action_space = gym.spaces.Box(-1, 1, (1,))
+    schedule = {0: 1.0, 7: 2.0, 19: 3.0}
+
+    def _task(self) -> float:
+        return self.schedule[max(s for s in self.schedule if s <= self.t)]
+
+    def reset(self, *, seed=None, options=None):
+        super().reset(seed=seed)
+        self.t = 0
+        return np.zeros(1, np.float32), {"hidden_task": np.array([self._task()])}
+
+    def step(self, action):
+        reward = self._task()  # the task in force at this step
+        self.t += 1
+        return np.zeros(1, np.float32), reward, False, self.t >= 30, {"hidden_task": np.array([self._task()])}
+
+
+def test_changes_are_marked_at_the_steps_the_env_makes_them():
+    env = KnownChanges()
+
+    class Still:
+        def reset(self, obs): pass
+        def act(self, obs): return np.zeros(1, np.float32)
+        def observe(self, reward, obs): pass
+
+    traces = run_episodes(Still(), env, 2, seed=0)
+    assert [t.changes() for t in traces] == [[0, 7, 19], [0, 7, 19]]
+    parts = segments(traces)
+    assert [p.tolist() for p in parts["start"]] == [[1.0] * 7] * 2
+    assert [len(p) for p in parts["within"]] == [12, 11, 12, 11]
+    assert {float(v) for p in parts["within"][::2] for v in p} == {2.0}  # the step the change applies at is 0
+    assert mean_curve(parts["within"]).tolist() == [2.5] * 11 + [2.0]
+
+
+def test_episodes_whose_changes_depend_on_the_agent_are_not_paired():
+    a = [Trace(np.zeros(3), np.array([[0.0], [0.0], [1.0]]))] * 2
+    b = [a[0], Trace(np.zeros(3), np.array([[0.0], [1.0], [1.0]]))]
+    assert paired(a, a) is None and paired(a, b) == 1
+
+
+def test_a_gap_that_is_nowhere_needs_the_oracles_level():
+    sac = oracle = np.full(10, -1.0)
+    assert adaptation_time(np.full(10, -1.0), sac, oracle) == 0
+    assert adaptation_time(np.full(10, -3.0), sac, oracle) is None
+    with pytest.raises(ValueError, match="hidden_task"):
+        run_episodes(None, gym.make("Pendulum-v1"), 1, seed=0)
+    assert adaptation.KINDS == ("start", "within")
