@@ -118,3 +118,40 @@ def test_a_gap_that_is_nowhere_needs_the_oracles_level():
     with pytest.raises(ValueError, match="hidden_task"):
         run_episodes(None, gym.make("Pendulum-v1"), 1, seed=0)
     assert adaptation.KINDS == ("start", "within")
+
+
+def test_lcsac_adapt_reads_a_grid_of_one_env_and_writes_its_report(tiny, tmp_path, capsys):
+    from lcsac import Trainer
+    from lcsac.cli import main
+    from lcsac.experiments.report import adaptation_block, read_table
+
+    env = "lcsac/PointDynamics-v0?every=25"
+    for variant, fields in {"SAC": {"algo": "sac"}, "oracle": {"algo": "sac", "env": env + "&reveal=true"},
+                            "LC-SAC": {"algo": "lcsac"}}.items():
+        for seed in (0, 1):
+            Trainer(tiny(**{"env": env, **fields, "seed": seed, "steps": 300})).learn(
+                out=tmp_path / "grid" / variant / f"seed{seed}")
+    out = tmp_path / "docs" / "results" / "adaptation" / "pd"
+    argv = ["adapt", str(tmp_path / "grid"), "--episodes", "6", "--out", str(out), "--name", "PD"]
+    assert main(argv) == 0
+    printed = capsys.readouterr().out
+    table = [line for line in printed.splitlines() if line.startswith("| ")]
+    assert [line.split(" | ")[:2] for line in table[2:]] == [["| LC-SAC", "2"], ["| SAC", "2"], ["| oracle", "2"]]
+    assert all(line.count("(reference)") == 2 for line in table[3:])  # untrained: their times are noise
+    assert {p.name for p in out.iterdir()} == {"adaptation.csv", "curves.csv", "adaptation.png", "adaptation.md"}
+    rows = read_table(out / "adaptation.csv")
+    assert len(rows) == 3 * 2 * 2 and {r["step"] for r in rows} == {300}  # variants × seeds × kinds of change
+    assert {r["metric"] for r in rows} == {"adaptation_start", "adaptation_within"}
+    block = adaptation_block(tmp_path / "docs" / "results")
+    assert "| PD | episode start |" in block and "| PD | within an episode |" in block
+    assert block.splitlines()[0] == "| env | after | LC-SAC | rsac | SAC-history-3 | SAC |"
+    assert block.splitlines()[2].split(" | ")[3] == "-"  # no rsac run
+    lines = (out / "curves.csv").read_text().splitlines()
+    assert lines[0] == "variant,seed,kind,offset,reward" and len(lines) == 1 + 3 * 2 * 2 * 25
+
+    assert main(["adapt", str(tmp_path / "grid" / "SAC"), str(tmp_path / "grid" / "LC-SAC"), "--episodes", "2",
+                 "--out", str(tmp_path / "x")]) == 2
+    assert "against a oracle run: found none; name it with --oracle" in capsys.readouterr().err
+    Trainer(tiny(algo="sac", env="lcsac/PointGoal-v0", steps=300)).learn(out=tmp_path / "grid" / "other" / "seed0")
+    assert main(argv) == 2
+    assert "the runs are on different envs" in capsys.readouterr().err

@@ -14,6 +14,7 @@ from pathlib import Path
 
 from lcsac import atomic
 from lcsac.cli.trained import (
+    adapt_command,
     eval_command,
     export_command,
     probe_command,
@@ -128,6 +129,19 @@ def build_parser() -> argparse.ArgumentParser:
                         "that runs with torch alone")
     ex.add_argument("run_dir", type=Path)
     ex.add_argument("--out", type=Path, required=True, help="the .pt2 file to write")
+
+    ad = sub.add_parser("adapt", help="how fast trained agents adapt: the reward at each step after a hidden "
+                        "change, on the same episodes for every run, and the steps until each acts like the oracle")
+    ad.add_argument("runs", type=Path, nargs="+", help="run directories, or results directories of one env "
+                    "(e.g. RESULTS/lcsac_PointGoal-v0): a SAC run, an oracle run (reveal=true) and the others")
+    ad.add_argument("--out", type=Path, required=True, help="directory for adaptation.csv, curves.csv, .png, .md")
+    ad.add_argument("--episodes", type=int, default=40, help="episodes per run (default: 40)")
+    ad.add_argument("--seed", type=int, default=0, help="which seeded episodes (the same for every run)")
+    ad.add_argument("--share", type=float, default=0.9, help="share of the SAC-to-oracle gap (default: 0.9)")
+    ad.add_argument("--hold", type=int, default=5, help="steps the share must hold (default: 5)")
+    ad.add_argument("--sac", default=None, help="the SAC reference's variant, where several qualify")
+    ad.add_argument("--oracle", default=None, help="the oracle's variant, where several qualify")
+    ad.add_argument("--name", default=None, help="the env's name in the tidy table (default: its id)")
 
     rp = sub.add_parser("report", help="regenerate the README's and docs' results tables and figures from the "
                                        "tidy tables in docs/results")
@@ -356,7 +370,7 @@ def main(argv: list[str] | None = None) -> int:
     try:
         commands = {"train": _train, "eval": eval_command, "probe": probe_command, "envs": _envs, "run": _run,
                     "plot": _plot, "summarize": _summarize, "status": _status, "rollout": rollout_command,
-                    "export": export_command, "report": report_command}
+                    "export": export_command, "report": report_command, "adapt": adapt_command}
         return commands[args.command](args)
     except (ConfigError, EnvError, CheckpointError, lock.LockError) as e:
         print(f"lcsac: error: {e}", file=sys.stderr)

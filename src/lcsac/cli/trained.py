@@ -194,3 +194,17 @@ def report_command(args: argparse.Namespace) -> int:
         return 1
     print(f"lcsac report: {'every table matches its data' if args.check else 'done'}")
     return 0
+
+
+def adapt_command(args: argparse.Namespace) -> int:
+    """`lcsac adapt RUN...`: the adaptation report of one env's runs (lcsac.experiments.adapt)."""
+    from lcsac.experiments import adapt
+
+    if args.episodes < 1 or args.hold < 1 or not 0 < args.share <= 1:
+        raise ConfigError("--episodes and --hold must be >= 1, --share in (0, 1]")
+    measured = adapt.measure(args.runs, args.episodes, args.seed, args.share, args.hold, args.sac, args.oracle,
+                             progress=lambda line: print(line, file=sys.stderr, flush=True))
+    adapt.write(measured, args.out, args.name)
+    print(adapt.table(measured))
+    print(f"lcsac adapt: {args.out / 'adaptation.md'}, adaptation.png, adaptation.csv, curves.csv")
+    return 0

@@ -160,9 +160,38 @@ def suite_figure(data: Path) -> Path:
     return figures.save(fig, data / "suite" / "today.png", formats=(".png",), dpi=110)
 
 
+ADAPT_ALGORITHMS = ("LC-SAC", "rsac", "SAC-history-3", "SAC")
+ADAPT_KINDS = {"adaptation_start": "episode start", "adaptation_within": "within an episode"}
+
+
+def adaptation_block(data: Path) -> str:
+    """Steps until each agent closes 90 % of the SAC-to-oracle gap after a hidden change (`lcsac adapt`
+    tables under docs/results/adaptation/), env × kind of change × algorithm: mean ± std over the seeds
+    that get there, `never`, or how many of the seeds got there."""
+    rows = [r for path in sorted((data / "adaptation").glob("*/adaptation.csv")) for r in read_table(path)]
+    order = [line.env for line in SUITE_ROWS]
+    envs = sorted({r["env"] for r in rows}, key=lambda e: (order.index(e) if e in order else len(order), e))
+    out = ["| env | after | " + " | ".join(ADAPT_ALGORITHMS) + " |", "| --- | --- |" + " --- |" * len(ADAPT_ALGORITHMS)]
+    for env in envs:
+        for metric, title in ADAPT_KINDS.items():
+            cells = []
+            for algorithm in ADAPT_ALGORITHMS:
+                key = (env, metric, algorithm)
+                values = [r["value"] for r in rows if (r["env"], r["metric"], r["algorithm"]) == key]
+                reached = [v for v in values if np.isfinite(v)]
+                cell = "-" if not values else "never" if not reached else \
+                    f"{np.mean(reached):.1f} ± {np.std(reached):.1f}"
+                if reached and len(reached) < len(values):
+                    cell += f" ({len(reached)} of {len(values)} seeds)"
+                cells.append(cell)
+            if any(c != "-" for c in cells):
+                out.append(f"| {env} | {title} | " + " | ".join(cells) + " |")
+    return "\n".join(out) + "\n"
+
+
 FIGURES: dict[str, Callable[[Path], Path]] = {"suite": suite_figure}  # drawn by `lcsac report` (not checked)
 # name -> (the tidy tables' directory -> the block's text)
-BLOCKS: dict[str, Callable[[Path], str]] = {"suite": suite_block}
+BLOCKS: dict[str, Callable[[Path], str]] = {"suite": suite_block, "adaptation": adaptation_block}
 
 
 def render(text: str, data: Path) -> tuple[str, list[str]]:

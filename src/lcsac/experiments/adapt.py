@@ -1,0 +1,203 @@
+"""`lcsac adapt RUN...`: how fast trained agents adapt to the hidden changes of one env.
+
+Every run is evaluated on the same seeded episodes (the oracle on its own `reveal=true` env, which draws
+the same tasks), its rewards cut at each change (`evaluation.adaptation`), and its adaptation time read
+against the pooled SAC and oracle runs. A run is labelled by its variant (the directory above `seedK`);
+SAC is the run with algo=sac and no history or reveal, the oracle the one with `reveal=true` (`--sac`,
+`--oracle` name them where several qualify). Written to OUT: `adaptation.csv` (a tidy table: the
+adaptation time of each run, NaN where it never gets there), `curves.csv` (the reward at each step after a
+change, per run), `adaptation.png` (one line per variant, the changes aligned at 0) and `adaptation.md`.
+"""
+
+from __future__ import annotations
+
+import csv
+from dataclasses import dataclass, field
+from pathlib import Path
+from urllib.parse import parse_qsl
+
+import numpy as np
+
+from lcsac import atomic, figures
+from lcsac.config import ConfigError
+from lcsac.evaluation import adaptation
+from lcsac.experiments.report import write_table
+from lcsac.training import run_dir as run_files
+
+EPISODE_SEED = 2_000_003  # episode i of every agent is reset with this plus the --seed, plus i
+KIND_TITLES = {"start": "after the episode's start", "within": "after a change within the episode"}
+
+
+@dataclass
+class Measured:
+    env: str
+    share: float
+    hold: int
+    sac: str
+    oracle: str
+    steps: dict[tuple[str, int], int] = field(default_factory=dict)  # (label, seed) -> training step
+    curves: dict[tuple[str, int], dict[str, np.ndarray]] = field(default_factory=dict)  # -> kind -> curve
+    times: dict[tuple[str, int], dict[str, int | None]] = field(default_factory=dict)
+    kinds: tuple[str, ...] = ()
+
+    @property
+    def labels(self) -> list[str]:
+        return list(dict.fromkeys(label for label, _ in self.curves))
+
+
+def find_runs(paths: list[Path]) -> list[Path]:
+    """Every run directory (with a config.yaml) given, or below a directory given."""
+    runs = []
+    for path in paths:
+        if (path / run_files.CONFIG).exists():
+            runs.append(path)
+        elif path.is_dir():
+            runs += sorted(p.parent for p in path.rglob(run_files.CONFIG) if p.parent != path)
+        else:
+            raise ConfigError(f"{path}: no such run or results directory")
+    if not runs:
+        raise ConfigError(f"{' '.join(map(str, paths))}: no run directory (config.yaml) there or below")
+    return runs
+
+
+def _label(run: Path) -> tuple[str, int]:
+    if run.name.startswith("seed") and run.name[4:].isdigit():
+        return run.parent.name, int(run.name[4:])
+    return run.name, 0
+
+
+def _base_env(env_id: str) -> tuple[str, bool]:
+    """The env id without its reveal option, and whether it had reveal=true."""
+    name, _, query = env_id.partition("?")
+    options = dict(parse_qsl(query, keep_blank_values=True))
+    reveal = options.pop("reveal", "false").lower() in ("1", "true", "yes")
+    rest = "&".join(f"{k}={v}" for k, v in options.items())
+    return f"{name}?{rest}" if rest else name, reveal
+
+
+def measure(paths: list[Path], episodes: int = 40, seed: int = 0, share: float = adaptation.SHARE,
+            hold: int = adaptation.HOLD, sac: str | None = None, oracle: str | None = None,
+            progress=print) -> Measured:
+    """Evaluate every run on the same episodes and read each one's adaptation time."""
+    from lcsac.evaluation.evaluate import make_eval_env
+    from lcsac.training.trainer import Trainer
+
+    traces, roles, envs, steps = {}, {"sac": set(), "oracle": set()}, set(), {}
+    for run in find_runs(paths):
+        model = Trainer.load(run)
+        key, (env, reveal) = _label(run), _base_env(model.config.env)
+        if key in traces:
+            raise ConfigError(f"{run}: two runs are {key[0]}/seed{key[1]}; give runs of one results directory")
+        envs.add(env)
+        if reveal:
+            roles["oracle"].add(key[0])
+        elif model.config.algo == "sac" and model.config.history_length == 0:
+            roles["sac"].add(key[0])
+        progress(f"lcsac adapt: {key[0]}/seed{key[1]} (step {model.step}): {episodes} episodes")
+        traces[key] = adaptation.run_episodes(model.policy(), make_eval_env(model.config), episodes,
+                                              EPISODE_SEED + seed)
+        steps[key] = model.step
+    if len(envs) > 1:
+        raise ConfigError(f"the runs are on different envs ({', '.join(sorted(envs))}): give one env's runs")
+    first = next(iter(traces))
+    for key, trace in traces.items():
+        unpaired = adaptation.paired(traces[first], trace)
+        if unpaired is not None:
+            raise ConfigError(f"{key[0]}/seed{key[1]}: episode {unpaired}'s hidden changes differ from "
+                              f"{first[0]}/seed{first[1]}'s: this env's changes depend on the agent, so its "
+                              "episodes cannot be paired")
+    sac, oracle = _role(roles["sac"], sac, "SAC", "--sac"), _role(roles["oracle"], oracle, "oracle", "--oracle")
+    m = Measured(env=envs.pop(), share=share, hold=hold, sac=sac, oracle=oracle, steps=steps)
+    parts = {key: adaptation.segments(trace) for key, trace in traces.items()}
+    m.kinds = tuple(kind for kind in adaptation.KINDS if any(p[kind] for p in parts.values()))
+    pooled = {label: {kind: adaptation.mean_curve([s for (lab, _), p in parts.items() if lab == label
+                                                   for s in p[kind]]) for kind in m.kinds}
+              for label in (sac, oracle)}
+    for key, p in parts.items():
+        m.curves[key] = {kind: adaptation.mean_curve(p[kind]) for kind in m.kinds}
+        m.times[key] = {kind: adaptation.adaptation_time(m.curves[key][kind], pooled[sac][kind],
+                                                         pooled[oracle][kind], share, hold) for kind in m.kinds}
+    return m
+
+
+def _role(found: set[str], given: str | None, name: str, option: str) -> str:
+    if given is not None:
+        return given
+    if len(found) == 1:
+        return found.pop()
+    if name in found:
+        return name
+    what = f"several ({', '.join(sorted(found))})" if found else "none"
+    raise ConfigError(f"the adaptation time is read against a {name} run: found {what}; name it with {option}")
+
+
+def summary(m: Measured) -> list[dict]:
+    """Per variant and kind of change: seeds, how many reached the share, mean and std of their times."""
+    rows = []
+    for label in m.labels:
+        keys = [key for key in m.times if key[0] == label]
+        for kind in m.kinds:
+            reached = [m.times[key][kind] for key in keys if m.times[key][kind] is not None]
+            rows.append({"variant": label, "kind": kind, "seeds": len(keys), "reached": len(reached),
+                         "mean": float(np.mean(reached)) if reached else None,
+                         "std": float(np.std(reached)) if reached else None})
+    return rows
+
+
+def table(m: Measured) -> str:
+    head = " | ".join(f"steps {KIND_TITLES[kind]}" for kind in m.kinds)
+    out = [f"| variant | seeds | {head} |", "| --- | --- |" + " --- |" * len(m.kinds)]
+    cells: dict[str, list[str]] = {}
+    for row in summary(m):
+        cell = ("never" if row["reached"] == 0 else f"{row['mean']:.1f} ± {row['std']:.1f}"
+                + ("" if row["reached"] == row["seeds"] else f" ({row['reached']} of {row['seeds']} seeds)"))
+        if row["variant"] in (m.sac, m.oracle):
+            cell = f"{cell} (reference)"
+        cells.setdefault(row["variant"], [str(row["seeds"])]).append(cell)
+    out += [f"| {label} | " + " | ".join(values) + " |" for label, values in cells.items()]
+    return "\n".join(out) + "\n"
+
+
+def figure(m: Measured):
+    plt = figures.pyplot()
+    fig, axes = plt.subplots(1, len(m.kinds), figsize=(5.2 * len(m.kinds), 3.8), squeeze=False)
+    for ax, kind in zip(axes[0], m.kinds, strict=True):
+        for label in m.labels:
+            curves = [m.curves[key][kind] for key in m.curves if key[0] == label]
+            n = min(len(c) for c in curves)
+            stacked = np.array([c[:n] for c in curves])
+            mean, std = stacked.mean(0), stacked.std(0)
+            line, = ax.plot(np.arange(n), mean, label=label, lw=1.6, ls="--" if label in (m.sac, m.oracle) else "-")
+            ax.fill_between(np.arange(n), mean - std / 2, mean + std / 2, color=line.get_color(), alpha=0.2)
+        ax.axvline(0, color="0.5", lw=0.8)
+        ax.set_xlabel(f"steps {KIND_TITLES[kind]}")
+        ax.set_ylabel("reward per step")
+    axes[0][0].legend(fontsize=8)
+    fig.suptitle(f"{m.env}: reward after each hidden change, mean over seeds ± ½ std\n(adaptation: "
+                 f"{m.share:.0%} of the {m.sac}→{m.oracle} gap, held {m.hold} steps)", fontsize=9)
+    fig.tight_layout()
+    return fig
+
+
+def tidy_rows(m: Measured, env_name: str | None = None) -> list[dict]:
+    """The adaptation times as tidy rows (metric adaptation_start / adaptation_within, NaN: never)."""
+    return [{"env": env_name or m.env, "algorithm": label, "seed": seed, "step": m.steps[(label, seed)],
+             "metric": f"adaptation_{kind}", "value": float("nan") if t is None else float(t)}
+            for (label, seed), times in m.times.items() for kind, t in times.items()]
+
+
+def write(m: Measured, out: Path, env_name: str | None = None) -> None:
+    out.mkdir(parents=True, exist_ok=True)
+    write_table(out / "adaptation.csv", tidy_rows(m, env_name))
+    with atomic.replacing(out / "curves.csv") as tmp, tmp.open("w", newline="") as f:
+        writer = csv.writer(f)
+        writer.writerow(["variant", "seed", "kind", "offset", "reward"])
+        for (label, seed), by_kind in m.curves.items():
+            for kind, curve in by_kind.items():
+                writer.writerows([label, seed, kind, k, f"{v:.6g}"] for k, v in enumerate(curve))
+    figures.save(figure(m), out / "adaptation.png", formats=(".png",))
+    atomic.write_text(out / "adaptation.md", f"# {env_name or m.env}: how fast each agent adapts\n\n{table(m)}\n"
+                      f"![reward after each change](adaptation.png)\n\nAdaptation time: the first step after a "
+                      f"change from which the variant's mean reward closes {m.share:.0%} of the gap from "
+                      f"{m.sac}'s to {m.oracle}'s and keeps it for {m.hold} steps; mean ± std over the seeds that "
+                      "get there. Every run played the same seeded episodes.\n")
