@@ -155,3 +155,25 @@ def test_lcsac_adapt_reads_a_grid_of_one_env_and_writes_its_report(tiny, tmp_pat
     Trainer(tiny(algo="sac", env="lcsac/PointGoal-v0", steps=300)).learn(out=tmp_path / "grid" / "other" / "seed0")
     assert main(argv) == 2
     assert "the runs are on different envs" in capsys.readouterr().err
+
+
+SUITE_ENVS = ["lcsac/PointGoal-v0", "lcsac/PointDynamics-v0", "lcsac/PointDynamics-v0?every=25",
+              "metarl/cheetah-vel-v5", "nonstationary/HalfCheetah-v5?params=gear&scale=0.1:1",
+              pytest.param("metaworld/reach-v3-10?object=fixed", marks=pytest.mark.slow)]
+
+
+@pytest.mark.parametrize("env", SUITE_ENVS)
+def test_every_suite_env_with_a_hidden_change_gives_paired_episodes(tiny, tmp_path, env):
+    """SAC, the oracle (on reveal=true) and LC-SAC draw the same tasks and changes on every suite env, so
+    `measure` finds their episodes paired and reads an adaptation time for each."""
+    from lcsac import Trainer
+    from lcsac.experiments import adapt
+
+    revealed = env + ("&" if "?" in env else "?") + "reveal=true"
+    for variant, fields in {"SAC": {}, "oracle": {"env": revealed}, "LC-SAC": {"algo": "lcsac"}}.items():
+        Trainer(tiny(**{"algo": "sac", "env": env, "steps": 20, "update_start": 1000, "eval_episodes": 1,
+                        "max_episode_steps": 60, **fields})).learn(out=tmp_path / variant / "seed0")
+    measured = adapt.measure([tmp_path], episodes=3, progress=lambda line: None)
+    assert (measured.sac, measured.oracle) == ("SAC", "oracle")
+    assert measured.kinds == (("start", "within") if "every" in env else ("start",))
+    assert measured.times[("oracle", 0)] == {kind: 0 for kind in measured.kinds}
