@@ -13,5 +13,5 @@ variants:
   SAC: {algo: sac}
   LC-SAC: {algo: lcsac}
   SAC-history-3: {algo: sac, history_length: 3}
-  rsac: {algo: rsac, context_squash: tanh}   # the published rsac runs had the tanh head
+  rsac: {algo: rsac}
   LC-SAC-paper: {algo: lcsac, preset: paper, seeds: 3}

@@ -29,8 +29,9 @@ def test_values_are_coerced_as_users_expect():
 
 
 def test_critic_layer_norm_auto_is_on_only_where_a_context_is_learned():
+    # rsac learns its context too (its LSTM's output) and has LC-SAC's critic, LayerNorm and all
     assert [Config.from_dict({"algo": a, "critic_layer_norm": "auto"}).critic_norm
-            for a in ("lcsac", "sac", "rsac")] == ["first", "none", "none"]
+            for a in ("lcsac", "sac", "rsac")] == ["first", "none", "first"]
     assert [Config.from_dict({"algo": "sac", "critic_layer_norm": v}).critic_norm
             for v in ("first", "none")] == ["first", "none"]
     assert [Config.from_dict({"algo": a}).squash for a in ("lcsac", "sac", "rsac")] == ["tanh", "tanh", "none"]

@@ -1,6 +1,7 @@
-"""The algorithm seam changed no number: one update of SAC (the readable and the fused path), LC-SAC, the
-paper's preset and rsac from the golden file's weights and buffers (tests/golden, written by the library
-before the seam) gives its statistics and weights to 1e-6, and short whole runs give its evaluation rows."""
+"""The algorithm seam changed no number: one update of SAC (the readable and the fused path), LC-SAC and the
+paper's preset from the golden file's weights and buffers (tests/golden, written by the library before the
+seam) gives its statistics and weights to 1e-6, and short whole runs give its evaluation rows. (rsac has
+since changed on purpose, to Ni et al.'s sampler, width and critic; tests/test_rsac.py covers it.)"""
 
 import json
 from pathlib import Path
@@ -17,9 +18,9 @@ from lcsac.envs import make
 
 GOLDEN = Path(__file__).parent / "golden"
 SMALL = {"hidden_sizes": [32, 32], "encoder_hidden": 16, "batch_size": 32, "buffer_size": 1000, "window": 5,
-         "segment_length": 8, "burn_in": 8, "segment_batch_size": 3, "threads": 1}
+         "threads": 1}
 CASES = {"sac_autograd": {"algo": "sac"}, "sac_fused": {"algo": "sac"}, "lcsac": {"algo": "lcsac"},
-         "paper": {"preset": "paper"}, "rsac": {"algo": "rsac"}}
+         "paper": {"preset": "paper"}}
 RUN = {"steps": 600, "update_start": 100, "rl_update_every": 25, "context_update_every": 200,
        "context_warmup_updates": 20, "eval_every": 300, "eval_episodes": 2, "seed": 4}
 # Fields the seam removed, with the one value the library now always has (the golden configs ran with it).
@@ -28,7 +29,7 @@ FIXED = {"sac_update": None, "compile": False, "context_mode": "window", "positi
          "freeze_encoder": False, "recompute_context": False, "refresh_budget": 16.0, "encoder_precision": "float32",
          "encoder_ema": 0.0, "encoder_input_norm": False, "critic_encoder": "shared", "rl_updates_per_step": 1.0,
          "log_every": 1000, "save_buffers": True, "context_batch_size": None, "beta_state": None,
-         "beta_presquash": None}
+         "beta_presquash": None, "burn_in": None}  # rsac's segments are now fed from the episode start
 
 
 @pytest.fixture(scope="module")
@@ -38,8 +39,7 @@ def golden():
 
 
 def _key(case: str, name: str) -> str:
-    return name.replace("rsac_encoders/critic.0.", "rsac_encoders/critic.").replace("rsac_encoders/critic_target.0.",
-                                                                                   "rsac_encoders/critic_target.")
+    return name
 
 
 def _weights(algorithm) -> dict[str, torch.Tensor]:
@@ -83,9 +83,7 @@ def test_one_update_equals_the_golden_file(case, golden):
         stats.update({f"encoder/{k}": v for k, v in algorithm.update_encoder().items()})
         refresh_contexts(algorithm.encoder, algorithm.rl_buffer, algorithm.context_buffer, cfg.window,
                          algorithm.device)
-    if case == "rsac":
-        bursts = [algorithm.update_segments(algorithm.sample_segments()) for _ in range(2)]
-    elif case == "sac_autograd":  # the readable reference, `losses.update`
+    if case == "sac_autograd":  # the readable reference, `losses.update`
         bursts = [losses.update(algorithm.nets, algorithm.optimizers, b, losses.StoredContexts(b),
                                 list(algorithm.actor.parameters())) for b in algorithm.batches(2)]
     else:
@@ -118,7 +116,10 @@ def test_the_paper_preset_resolves_as_before():
     before = json.loads((GOLDEN / "paper_preset.json").read_text())
     now = Config.from_dict({"preset": "paper"}).saved_dict()
     renamed = {"critic_layer_norm": {"false": "none"}}
+    added = {"rnn_hidden"}  # rsac's alone: it cannot change what the paper's LC-SAC runs
     for key, value in now.items():
+        if key in added and key not in before:
+            continue
         old = before[key]
         assert (renamed[key].get(old, old) if key in renamed else old) == value, key
     for key in set(before) - set(now):

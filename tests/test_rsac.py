@@ -28,8 +28,7 @@ def filled_buffer(episodes=((3, True), (6, False))) -> ContextBuffer:
 
 def rsac_of(seed=0) -> RecurrentSAC:
     torch.manual_seed(seed)
-    cfg = Config(algo="rsac", hidden_sizes=[8], lr=1e-2, gamma=0.9, tau=0.5, context_dim=3, encoder_hidden=8,
-                 context_squash="tanh")
+    cfg = Config(algo="rsac", hidden_sizes=[8], lr=1e-2, gamma=0.9, tau=0.5, rnn_hidden=8)
     box = gym.spaces.Box(-1.0, 1.0, (OBS,)), gym.spaces.Box(-1.0, 1.0, (ACT,))
     return build(cfg, *box)
 
@@ -69,9 +68,9 @@ def test_segments_start_at_the_episode_start_and_mask_what_follows_its_end():
 
 def test_sampled_segments_are_chunks_of_their_episode():
     buf = filled_buffer(((7, False),) * 14)  # 98 steps: nothing has left the FIFO
-    seg = buf.sample_segments(200, np.random.default_rng(1), length=3, burn_in=100)
-    # every segment's first step has an offset that is a multiple of L: its burn-in reaches the episode
-    # start exactly (burn_in is larger), so position[:, 0] is that offset
+    seg = buf.sample_segments(200, np.random.default_rng(1), length=3)
+    # every segment's first step has an offset that is a multiple of L, and it is fed from the episode's
+    # start, so position[:, 0] is that offset
     assert set(np.unique(seg.position[:, 0])) == {0, 3, 6}
     assert (seg.valid.sum(1) == np.where(seg.position[:, 0] == 6, 1, 3)).all()
 
@@ -152,7 +151,7 @@ def test_acting_context_equals_the_one_recomputed_from_the_buffer(tiny):
     episode) and recompute them from D_c's segments with the final encoder: the refresh after a burst
     keeps acting and training one protocol."""
     model = Trainer(tiny(algo="rsac", steps=1039, update_start=900, rl_update_every=20, segment_batch_size=2,
-                       burn_in=100, eval_every=100_000))
+                       eval_every=100_000))
     acted = []
     act = model.algorithm.act
 
@@ -165,7 +164,7 @@ def test_acting_context_equals_the_one_recomputed_from_the_buffer(tiny):
     model.learn()
     dc = model.algorithm.context_buffer
     steps = np.array([s for s, _ in acted]) - 1  # global step ids (step 1 is id 0)
-    seg = tensors(dc.segments(steps % dc.capacity, length=1, burn_in=100))
+    seg = tensors(dc.segments(steps % dc.capacity, length=1))
     with torch.no_grad():
         recomputed = segment_contexts(model.algorithm.encoders["actor"], seg.seq, seg.position)[:, 0].numpy()
     np.testing.assert_allclose(np.array([c for _, c in acted]), recomputed, atol=1e-5)
@@ -190,3 +189,78 @@ def test_a_short_rsac_run_improves_on_the_untrained_policy(tiny):
     # untrained: about -46 to -50; the best memoryless policy about -39 in expectation
     assert last > first + 3.0 and last > -42.0, (first, last)
     assert rows[-1]["probe_r2"] > 0.1  # its actor encoder has begun to carry the goal
+
+
+def test_every_stored_step_is_trained_on_equally_often():
+    """Four 200-step episodes, L = 64: each episode is chunks 0-63, 64-127, 128-191 and the short 192-199.
+    Counted over many sampled segments, every step lies in a valid position of one about as often as any
+    other (drawing a step, then its chunk, trained the short chunk's steps 8 times less)."""
+    buf = ContextBuffer(1000, OBS, ACT)
+    for t in range(800):  # the observation is the step's own id
+        buf.add(np.array([t, 0.0]), np.zeros(ACT), 0.0, np.zeros(OBS), False, t % 200 == 199)
+    counts = np.zeros(800)
+    rng = np.random.default_rng(0)
+    for _ in range(300):
+        seg = buf.sample_segments(64, rng, length=64)
+        for start, valid in zip(seg.obs[:, 0, 0].astype(int), seg.valid, strict=True):
+            counts[start:start + valid.sum()] += 1
+    mean = counts.mean()
+    assert counts.min() > 0.85 * mean and counts.max() < 1.15 * mean, (counts[:192].mean(), counts[192:200].mean())
+
+
+@pytest.mark.parametrize("burn_in, same", [(None, True), (64, False)])
+def test_a_segments_first_lstm_state_is_the_one_acting_had_there(tiny, burn_in, same):
+    """200-step episodes, L = 64: the LSTM state (h, c) a segment starts from, recomputed from D_c with the
+    final encoder, equals the one acting had at that step (late in its episode) when the segment is fed
+    from the episode's start (as rsac trains), and not with the burn-in of 64 steps rsac used to have."""
+    model = Trainer(tiny(algo="rsac", env="lcsac/PointGoal-v0?episode_steps=200", steps=1199, update_start=900,
+                         rl_update_every=20, segment_batch_size=2, eval_every=100_000))
+    acted = []
+    act = model.algorithm.act
+
+    def recording(obs, context, deterministic=False):
+        if model.step > 1180 and not deterministic:  # steps 181-199 of the sixth episode, after the last burst
+            h, c = model.history.state
+            acted.append((model.step, torch.cat([h, c], -1).numpy().ravel()))
+        return act(obs, context, deterministic)
+
+    model.algorithm.act = recording
+    model.learn()
+    dc, encoder = model.algorithm.context_buffer, model.algorithm.encoders["actor"]
+    steps = np.array([s for s, _ in acted]) - 1
+    assert (dc.offset[steps % dc.capacity] >= 128).all()  # late in the episode: past two chunks
+    seg = tensors(dc.segments(steps % dc.capacity, length=64, burn_in=burn_in))
+    trained = []
+    with torch.no_grad():
+        for seq, position in zip(seg.seq, seg.position[:, 0], strict=True):  # the state after c_{t0}'s inputs
+            _, (h, c) = encoder.recurrent(seq[None, : int(position) + 1])
+            trained.append(torch.cat([h, c], -1).numpy().ravel())
+    gap = np.abs(np.array([x for _, x in acted]) - np.array(trained)).max()
+    assert (gap < 1e-5) == same, gap
+
+
+def _structure(module: torch.nn.Module) -> list[tuple[str, str, tuple[int, ...]]]:
+    return [(f"{name}.{key}", type(m).__name__, tuple(p.shape)) for name, m in module.named_modules()
+            for key, p in m.named_parameters(recurse=False)]
+
+
+def test_rsac_has_lc_sacs_critics_and_feeds_its_lstm_output_on_at_its_width(tiny):
+    """The critics (and their targets) have the same layers as LC-SAC's, LayerNorm included, but for the
+    first layer's input width; the context is the 128-unit LSTM's output, with no head squeezing it."""
+    env = gym.make("lcsac/PointGoal-v0")
+    lc = build(tiny(algo="lcsac"), env.observation_space, env.action_space)
+    rs = build(tiny(algo="rsac"), env.observation_space, env.action_space)
+    d_lc, d_rs = lc.config.context_dim, rs.config.rnn_hidden
+    assert d_rs == 128 and rs.config.critic_norm == "first"
+    for part in ("critic", "critic_target"):
+        mine, theirs = _structure(getattr(rs.nets, part)), _structure(getattr(lc.nets, part))
+        widened = [(n, t, tuple(s + d_rs - d_lc if (n, i) == ("layers.0.weight", 1) else s
+                                for i, s in enumerate(shape))) for n, t, shape in theirs]
+        assert mine == widened
+        assert any(t == "EnsembleLayerNorm" for _, t, _ in mine)
+    for encoder in rs.encoders.values():
+        assert encoder.lstm.hidden_size == 128 and encoder.mu is None and encoder.output is None
+    seq = torch.randn(3, 7, rs.obs_dim + rs.act_dim + 1)
+    dist, _ = rs.encoders["actor"](seq)
+    torch.testing.assert_close(dist.mu, rs.encoders["actor"].recurrent(seq)[0])  # the LSTM's output itself
+    assert rs.nets.actor.trunk[0].in_features == rs.obs_dim + 128

@@ -14,4 +14,4 @@ variants:
   SAC: {algo: sac}
   LC-SAC: {algo: lcsac}
   SAC-history-3: {algo: sac, history_length: 3}
-  rsac: {algo: rsac, context_squash: tanh, seeds: 3}   # the published rsac runs had the tanh head
+  rsac: {algo: rsac}

@@ -133,8 +133,10 @@ class ContextBuffer(_Ring):
         """Uniformly sampled transitions with their windows."""
         return self.windows(self.sample_slots(n, rng), window, horizon)
 
-    def segments(self, slots: np.ndarray, length: int, burn_in: int) -> SegmentBatch:
-        """The segment of `length` steps starting at each ring slot in `slots` (see `SegmentBatch`)."""
+    def segments(self, slots: np.ndarray, length: int, burn_in: int | None = None) -> SegmentBatch:
+        """The segment of `length` steps starting at each ring slot in `slots` (see `SegmentBatch`), fed from
+        its episode's first stored step (or from at most `burn_in` steps before it), so that a segment's
+        first LSTM state is the one acting had there."""
         step0, offset0 = self.global_step(slots), self.offset[slots]
         oldest = self.total - len(self)
         k = np.arange(length)[None, :]
@@ -144,7 +146,8 @@ class ContextBuffer(_Ring):
         length = int(valid.sum(1).max())  # no column that is padding in every segment
         steps, tslot, valid = steps[:, :length], tslot[:, :length], valid[:, :length]
 
-        burn = np.minimum(np.minimum(burn_in, offset0), step0 - oldest)  # within the episode and the buffer
+        cap = offset0 if burn_in is None else np.minimum(burn_in, offset0)
+        burn = np.minimum(cap, step0 - oldest)  # within the episode and the buffer
         first = step0 - burn
         # seq position p + 1 holds e_{first + p} while that step continues the episode (its offset follows)
         rel = np.arange(int(burn.max()) + length)[None, :]
@@ -161,16 +164,20 @@ class ContextBuffer(_Ring):
                             next_obs=self.next_obs[tslot] * mask,
                             terminated=(self.terminated[tslot] & valid).astype(np.float32))
 
-    def sample_segments(self, n: int, rng: np.random.Generator, length: int, burn_in: int) -> SegmentBatch:
-        """Segments of `length` steps: a step t drawn uniformly, then the chunk of its episode that holds it
-        (episodes cut into chunks of `length` from their start; the oldest stored steps of an episode whose
-        start has left the FIFO make a chunk of their own). Every stored step is trained on equally often,
-        and an episode no longer than `length` is one segment from its start."""
-        slots = self.sample_slots(n, rng)
-        step, offset = self.global_step(slots), self.offset[slots]
-        back = np.minimum(offset % length, step - (self.total - len(self)))
-        return self.segments((step - back) % self.capacity, length, burn_in)
-
+    def sample_segments(self, n: int, rng: np.random.Generator, length: int) -> SegmentBatch:
+        """`n` chunks of `length` steps, each drawn with the same probability: episodes are cut into chunks
+        of `length` from their start (the oldest stored steps of an episode whose start has left the FIFO
+        make a chunk of their own), so every stored step is trained on equally often, the short last chunk
+        of an episode included. A chunk is drawn as a uniform stored step, kept when it starts a chunk (a
+        step drawn uniformly and taken with the chunk that holds it would pick chunks in proportion to their
+        length)."""
+        oldest = self.total - len(self)
+        kept: list[np.ndarray] = []
+        while sum(len(k) for k in kept) < n:
+            slots = self.sample_slots(2 * n * length, rng)
+            starts = (self.offset[slots] % length == 0) | (self.global_step(slots) == oldest)
+            kept.append(slots[starts])
+        return self.segments(np.concatenate(kept)[:n], length)
 
 
 @dataclass

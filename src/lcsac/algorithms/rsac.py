@@ -1,12 +1,14 @@
 """Recurrent SAC (`algo=rsac`): the strongest simple peer of LC-SAC (Ni, Eysenbach and Salakhutdinov,
 ICML 2022, "Recurrent Model-Free RL Can Be a Strong Baseline for Many POMDPs").
 
-The actor and the critics each have their own encoder of the episode's history (the same
-Linear-LSTM-Linear `ContextEncoder` as LC-SAC's, over the transitions before t from a zero start step),
-and nothing trains the encoders but SAC's losses (`losses`, eqs. 6-8): J_Q the critics' encoder, J_π the
-actor's. The target critics include their encoder, Polyak-averaged like the rest. Training runs on
-segments of L consecutive steps (`ContextBuffer.segments`); every step of a segment is one SAC sample,
-the TD target computed along it, steps past the episode's end masked out.
+The actor and the critics each have their own encoder of the episode's history (LC-SAC's `ContextEncoder`
+without heads, over the transitions before t from a zero start step: its LSTM's output, `rnn_hidden` wide,
+is the context, as Ni et al. feed the memory on), and nothing trains the encoders but SAC's losses
+(`losses`, eqs. 6-8): J_Q the critics' encoder, J_π the actor's. The target critics include their
+encoder, Polyak-averaged like the rest; the critics are LC-SAC's, LayerNorm included. Training runs on
+segments of L consecutive steps (`ContextBuffer.sample_segments`, every stored step equally often), each
+fed from its episode's start so that it starts from the LSTM state acting had; every step of a segment is
+one SAC sample, the TD target computed along it, steps past the episode's end masked out.
 
 The actor encoder's output is the context the agent acts with (and the one `probe_r2` reads).
 """
@@ -84,17 +86,17 @@ class RecurrentSAC(Algorithm):
     """SAC with encoders of the episode trained end to end by SAC's losses; D_c only (no D_rl)."""
 
     name = "rsac"
-    context_squash = "none"  # as Ni et al. feed the LSTM's output on (a tanh head can die: docs/decisions.md)
+    critic_layer_norm = "first"  # the same critics as LC-SAC's, so that only what trains the context differs
+    context_squash = "none"  # its context is the LSTM's output (no head)
 
     def __init__(self, config: Config, observation_space: gym.spaces.Box, action_space: gym.spaces.Box) -> None:
         super().__init__(config, observation_space, action_space)
         cfg = config
-        self.nets = self.sac_networks(cfg.context_dim, action_space)
+        self.nets = self.sac_networks(cfg.rnn_hidden, action_space)
         self.actor = self.nets.actor
 
         def encoder() -> ContextEncoder:
-            return ContextEncoder(self.obs_dim + self.act_dim + 1, cfg.context_dim, cfg.encoder_hidden,
-                                  squash=cfg.squash == "tanh")
+            return ContextEncoder(self.obs_dim + self.act_dim + 1, cfg.rnn_hidden, cfg.rnn_hidden, head=False)
 
         critic = encoder()
         self.encoders = nn.ModuleDict({"actor": encoder(), "critic": critic,
@@ -120,7 +122,7 @@ class RecurrentSAC(Algorithm):
 
     def sample_segments(self) -> SegmentBatch:
         cfg = self.config
-        seg = self.context_buffer.sample_segments(cfg.segment_batch_size, self.rng, cfg.segment_length, cfg.burn_in)
+        seg = self.context_buffer.sample_segments(cfg.segment_batch_size, self.rng, cfg.segment_length)
         return SegmentBatch(**{k: self.tensor(v) for k, v in vars(seg).items()})
 
     def update_segments(self, seg: SegmentBatch) -> dict[str, Tensor]:

@@ -153,8 +153,10 @@ def _probe(args: argparse.Namespace) -> int:
     samples = ContextSamples()
     if args.floor:  # a frozen random encoder of the run's encoder shape, fixed by the run's seed
         torch.manual_seed(cfg.seed + 7)
-        samples.floor = ContextEncoder(algorithm.obs_dim + algorithm.act_dim + 1, cfg.context_dim,
-                                       cfg.encoder_hidden, squash=cfg.squash == "tanh").to(algorithm.device)
+        encoder = getattr(algorithm.history(training=False), "encoder", None)  # its shape, or LC-SAC's
+        floor = encoder.like() if encoder is not None else ContextEncoder(
+            algorithm.obs_dim + algorithm.act_dim + 1, cfg.context_dim, cfg.encoder_hidden, squash=cfg.squash == "tanh")
+        samples.floor = floor.to(algorithm.device)
     result = model.evaluate(args.episodes, samples)
     if not samples.tasks:
         raise ConfigError(f"{env_id}: reports no info['hidden_task'], so there is nothing to probe")

@@ -80,11 +80,12 @@ class Config:
                                "zeros before the episode start (raw-history SAC; 0: off)", low=0)
 
     # --- context encoder and its objective (paper eqs. 4-5) ---
-    context_dim: int = _opt(5, "d: context vector size (lcsac, rsac)", low=1)
+    context_dim: int = _opt(5, "d: context vector size (lcsac; rsac's is rnn_hidden)", low=1)
     context_type: str = _opt("deterministic", "deterministic (mu) or probabilistic (mu, log_std)",
                              choices=("deterministic", "probabilistic"))
-    context_squash: str = _opt("auto", "tanh bounds mu to [-1, 1], none is the paper's linear head; auto: tanh "
-                               "for lcsac, none for rsac", choices=("auto", "tanh", "none"))
+    context_squash: str = _opt("auto", "tanh bounds mu to [-1, 1], none is the paper's linear head; auto: "
+                               "tanh for lcsac (rsac's context is its LSTM's output: none)",
+                               choices=("auto", "tanh", "none"))
     window: int = _opt(20, "l: transitions per context window", low=1)
     encoder_objective: str = _opt("reward", "what trains the encoder: reward (decode the rewards and state "
                                   "changes around the window from (c, s, a)) or infonce (predict the next "
@@ -98,12 +99,12 @@ class Config:
                                   "first step, where the window was empty, c' elsewhere) or next (c' at every "
                                   "step, the paper's)", choices=("start", "next"))
     encoder_lr: float = _opt(3e-3, "Adam learning rate of the encoder and its objective", low=0, low_open=True)
-    encoder_hidden: int = _opt(64, "width of the encoder's Linear-LSTM-Linear layers", low=1)
+    encoder_hidden: int = _opt(64, "width of LC-SAC's encoder's Linear-LSTM-Linear layers", low=1)
 
-    # --- recurrent SAC (algo=rsac; its encoders use context_dim and encoder_hidden) ---
+    # --- recurrent SAC (algo=rsac; its encoders are fed from each episode's start) ---
     segment_length: int = _opt(64, "rsac: L, env steps per training segment (masked past the episode end)", low=1)
-    burn_in: int = _opt(64, "rsac: at most this many steps of the episode before a segment are fed to the "
-                        "encoders first", low=0)
+    rnn_hidden: int = _opt(128, "rsac: width of each encoder's LSTM, whose output (at this width) is the "
+                           "context the actor and critics see", low=1)
     segment_batch_size: int = _opt(8, "rsac: segments per SAC update", low=1)
 
     # --- schedule (Algorithm 1) ---
@@ -137,6 +138,8 @@ class Config:
                 errors.append(f"alpha={self.alpha}: autotune_alpha needs an initial alpha > 0")
             if self.beta_kl > 0 and self.context_type != "probabilistic":
                 errors.append(f"beta_kl={self.beta_kl}: the KL term needs context_type=probabilistic")
+            if self.algo == "rsac" and self.context_squash == "tanh":
+                errors.append("context_squash=tanh: rsac's context is its LSTM's output, with no head to squash")
             if self.history_length and self.algo != "sac":
                 errors.append(f"history_length={self.history_length}: raw history is for algo=sac, not {self.algo}")
         if errors:

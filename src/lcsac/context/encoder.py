@@ -1,5 +1,8 @@
 """The context encoder q_ω(c | e): Linear → ReLU → LSTM → Linear → ReLU → head(s).
 
+Without heads (`head=False`, recurrent SAC's encoders) the context is the LSTM's output itself, at the
+LSTM's width, as Ni et al. feed a recurrent SAC's memory on.
+
 Input per step is e_t = concat(s_t, a_t, r_t). The deterministic context is the `mu` head; the
 probabilistic one adds a `log_std` head (clamped to [-20, 2]) and samples c = mu + σ·ε while training.
 With `squash`, mu = tanh(head): InfoNCE alone lets the context norm grow without bound, which shifts the
@@ -56,18 +59,27 @@ class ContextDistribution:
 
 
 class ContextEncoder(nn.Module):
-    """Maps a sequence of transitions [B, T, |s|+|a|+1] to a context for every prefix, [B, T, d]."""
+    """Maps a sequence of transitions [B, T, |s|+|a|+1] to a context for every prefix, [B, T, d]; with
+    `head=False`, d is `hidden` and the context is the LSTM's output (`context_dim` must then equal it)."""
 
     def __init__(self, transition_dim: int, context_dim: int, hidden: int = 128,
-                 probabilistic: bool = False, squash: bool = False) -> None:
+                 probabilistic: bool = False, squash: bool = False, head: bool = True) -> None:
         super().__init__()
+        if not head and (context_dim != hidden or probabilistic or squash):
+            raise ValueError("an encoder without heads gives its LSTM's output: context_dim = hidden, "
+                             "deterministic and unsquashed")
         self.transition_dim, self.context_dim, self.probabilistic = transition_dim, context_dim, probabilistic
-        self.squash = squash
+        self.squash, self.hidden = squash, hidden
         self.input = nn.Linear(transition_dim, hidden)
         self.lstm = nn.LSTM(hidden, hidden, num_layers=1, batch_first=True)
-        self.output = nn.Linear(hidden, hidden)
-        self.mu = nn.Linear(hidden, context_dim)
+        self.output = nn.Linear(hidden, hidden) if head else None
+        self.mu = nn.Linear(hidden, context_dim) if head else None
         self.log_std = nn.Linear(hidden, context_dim) if probabilistic else None
+
+    def like(self) -> ContextEncoder:
+        """A freshly initialised encoder of the same shape (the probe's random floor)."""
+        return ContextEncoder(self.transition_dim, self.context_dim, self.hidden, self.probabilistic,
+                              self.squash, head=self.mu is not None)
 
     def forward(self, transitions: Tensor, state: tuple[Tensor, Tensor] | None = None
                 ) -> tuple[ContextDistribution, tuple[Tensor, Tensor]]:
@@ -85,7 +97,9 @@ class ContextEncoder(nn.Module):
         return torch.relu(data_linear(transitions, self.input.weight, self.input.bias))
 
     def heads(self, h: Tensor) -> ContextDistribution:
-        """The context heads on LSTM outputs h [..., hidden]."""
+        """The context heads on LSTM outputs h [..., hidden] (h itself without heads)."""
+        if self.mu is None:
+            return ContextDistribution(h, None)
         z = torch.relu(self.output(h))
         log_std = None
         if self.log_std is not None:

@@ -62,8 +62,10 @@ class StepWeights:
         self.w_in, self.b_in = _copy(encoder.input.weight, True), _copy(encoder.input.bias)
         self.w_ih, self.w_hh = _copy(lstm.weight_ih_l0, True), _copy(lstm.weight_hh_l0, True)
         self.b_gates = _copy(lstm.bias_ih_l0) + _copy(lstm.bias_hh_l0)
-        self.w_out, self.b_out = _copy(encoder.output.weight, True), _copy(encoder.output.bias)
-        self.w_mu, self.b_mu = _copy(encoder.mu.weight, True), _copy(encoder.mu.bias)
+        self.headless = encoder.mu is None  # the context is the LSTM's output
+        if not self.headless:
+            self.w_out, self.b_out = _copy(encoder.output.weight, True), _copy(encoder.output.bias)
+            self.w_mu, self.b_mu = _copy(encoder.mu.weight, True), _copy(encoder.mu.bias)
         head = encoder.log_std
         self.w_log_std, self.b_log_std = (None, None) if head is None else (_copy(head.weight, True),
                                                                              _copy(head.bias))
@@ -83,6 +85,8 @@ class StepWeights:
 
     def heads(self, h: np.ndarray) -> tuple[np.ndarray, np.ndarray | None]:
         """The context's mu and log σ (None for a deterministic context) from one LSTM output h [H]."""
+        if self.headless:
+            return h.copy(), None
         z = np.maximum(h @ self.w_out + self.b_out, 0)
         mu = z @ self.w_mu + self.b_mu
         log_std = None
