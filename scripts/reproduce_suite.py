@@ -5,7 +5,8 @@ their evaluations into docs/results/suite.csv, and regenerate the table and figu
 
 At full scale this is days of one 2-core machine (the cheetah and Meta-World rows are 150k-300k steps);
 `--scale 0.02` runs every row briefly, to see that the pipeline works. The table then reads the grids'
-own runs: LC-SAC with today's defaults, SAC, the oracle, SAC + history and rsac, as each grid names them.
+own runs: LC-SAC with today's defaults, SAC, the oracle, SAC + history and rsac, as each grid names them
+(the table's *rsac (old)* column, the first rsac, is not rerun: that version is gone).
 """
 
 from __future__ import annotations
@@ -15,7 +16,7 @@ import subprocess
 import sys
 from pathlib import Path
 
-from lcsac.experiments.report import report, tidy_rows, write_table
+from lcsac.experiments.report import read_table, report, tidy_rows, write_table
 
 ROOT = Path(__file__).resolve().parents[1]
 # grid file -> {env directory: the table's env}
@@ -31,6 +32,7 @@ GRIDS = {
 }
 ALGORITHMS = {"oracle": "oracle", "SAC": "SAC", "SAC-history-3": "SAC + history", "rsac": "rsac",
               "LC-SAC": "LC-SAC"}  # the grids' variant -> the table's column
+KEPT = {"rsac (old)"}  # columns of code that is gone, kept from the table as they are
 
 
 def main() -> None:
@@ -39,14 +41,15 @@ def main() -> None:
     parser.add_argument("--scale", type=float, default=1.0)
     parser.add_argument("--workers", type=int, default=None)
     args = parser.parse_args()
-    rows = []
+    table = ROOT / "docs" / "results" / "suite.csv"
+    rows = [r for r in read_table(table) if r["algorithm"] in KEPT] if table.exists() else []
     for grid, envs in GRIDS.items():
         results = args.out / Path(grid).stem
         command = [sys.executable, "-m", "lcsac.cli", "run", str(ROOT / "experiments" / grid), "--out", str(results),
                    "--scale", str(args.scale), *(["--workers", str(args.workers)] if args.workers else [])]
         subprocess.run(command, check=True)
         rows += tidy_rows(results, ALGORITHMS, envs)
-    write_table(ROOT / "docs" / "results" / "suite.csv", rows)
+    write_table(table, rows)
     for name in report(ROOT, check=False):
         print(f"reproduce: {name} regenerated")
 

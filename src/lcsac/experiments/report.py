@@ -110,7 +110,7 @@ class Row:
     digits: int = 2
 
 
-SUITE_ALGORITHMS = ("oracle", "SAC", "SAC + history", "rsac", "LC-SAC")
+SUITE_ALGORITHMS = ("oracle", "SAC", "SAC + history", "rsac (old)", "rsac", "LC-SAC")
 SUITE_ROWS = [
     Row("PointGoal (50k)", "PointGoal"),
     Row("PointDynamics, per episode (50k)", "PointDynamics"),
