@@ -234,3 +234,37 @@ def test_training_on_metaworld_reports_success_rate(tiny, tmp_path):
     assert len(rows) == 3  # header, step 0, step 300
     success = rows[-1].split(",")[3]
     assert success != "" and 0.0 <= float(success) <= 1.0
+
+
+def test_held_out_id_names_the_test_side_of_a_metaworld_task_list_only():
+    assert envs.held_out_id("metaworld/push-v3-10") == "metaworld/push-v3-10?test_tasks=held_out"
+    assert (envs.held_out_id("metaworld/reach-v3-10?object=fixed&task_seed=3")
+            == "metaworld/reach-v3-10?object=fixed&task_seed=3&test_tasks=held_out")
+    for env_id in ("metaworld/push-v3-10?test_tasks=held_out", "metaworld/push-v3", "lcsac/PointGoal-v0",
+                   "metarl/cheetah-vel-v5"):
+        assert envs.held_out_id(env_id) is None, env_id
+
+
+def test_a_short_push_run_writes_success_on_the_training_and_the_held_out_tasks(tiny, tmp_path):
+    import csv
+
+    from lcsac import Trainer
+
+    cfg = tiny(algo="lcsac", env="metaworld/push-v3-10", steps=300, max_episode_steps=50, eval_every=150,
+               eval_episodes=4, update_start=100, context_update_every=100)
+    Trainer(cfg).learn(out=tmp_path / "run", progress=False)
+    with open(tmp_path / "run" / "eval.csv") as f:
+        rows = list(csv.DictReader(f))
+    assert [int(r["step"]) for r in rows] == [0, 150, 300]
+    for r in rows:
+        for column in ("success_mean", "held_out_success_mean"):
+            assert 0.0 <= float(r[column]) <= 1.0
+    # other goals, so other returns: the held-out side is evaluated on its own tasks
+    assert all(r["held_out_return_mean"] != r["return_mean"] for r in rows)
+    resumed = Trainer.load(tmp_path / "run", resume=True, steps=450)
+    resumed.learn(out=tmp_path / "run", progress=False)
+    whole = tmp_path / "whole"
+    Trainer(cfg.replace(steps=450)).learn(out=whole, progress=False)
+    with open(tmp_path / "run" / "eval.csv") as f, open(whole / "eval.csv") as g:
+        strip = lambda rows: [{k: v for k, v in r.items() if k != "wall_s"} for r in csv.DictReader(rows)]  # noqa: E731
+        assert strip(f) == strip(g)  # the held-out env's streams resume exactly too

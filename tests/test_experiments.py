@@ -23,7 +23,7 @@ def test_every_experiment_file_expands_to_the_runs_it_names():
     expected = {"fig5_mujoco": 4 * 5 * 5, "fig6_metaworld": 4 * 2 * 5, "fig7_context_type": 4 * 5,
                 "fig8_buffer_size": 2 * 5, "fig9_context_update_every": 3 * 5, "fig10_beta_critic": 3 * 5,
                 "fig11_dim_window": 4 * 5, "nonstationary": 4 * 2 * 5, "pointgoal": 5 * 5 + 3,
-                "metaworld_hidden_goal": 2 * 3 * 3, "suite/point": 2 * (4 * 5 + 3),
+                "metaworld_hidden_goal": 2 * 3 * 3, "suite/point": 2 * 5 * 5, "push_1m": 3,
                 "suite/reach_fixed": 4 * 3 + 2, "suite/cheetah_vel": 4 * 3 + 2,
                 "suite/cheetah_dynamics": 4 * 3 + 2 + 2 + 2, "suite/mujoco_plain": 2 * 2 * 5,
                 "metaworld_fixed_object": 3 * 3, "suite/cheetah_dynamics_search": 2 * 2}

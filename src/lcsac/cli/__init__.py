@@ -29,6 +29,7 @@ from lcsac.experiments.sb3 import make_trainer
 from lcsac.training import lock
 from lcsac.training import run_dir as run_files
 from lcsac.training.checkpoint import CheckpointError
+from lcsac.training.logger import METRICS
 from lcsac.training.trainer import Trainer, TrainingError
 
 
@@ -91,7 +92,8 @@ def build_parser() -> argparse.ArgumentParser:
                        ("summarize", "write summary.md, summary.csv and the figure into a results directory")):
         p = sub.add_parser(name, help=what)
         p.add_argument("results", type=Path)
-        p.add_argument("--metric", choices=["return", "success"], default="return")
+        p.add_argument("--metric", choices=list(METRICS), default="return",
+                       help="held_out_*: on the held-out tasks, where a Meta-World run evaluated them")
         p.add_argument("--threshold", type=float, default=None, help="report the first step the mean reaches it")
         if name == "plot":
             p.add_argument("--out", type=Path, default=None, help="figure path (.png; an .svg is written too)")

@@ -252,6 +252,17 @@ def make(env_id: str, max_episode_steps: int = 0, **options) -> gym.Env:
     return env
 
 
+def held_out_id(env_id: str) -> str | None:
+    """The same env on its held-out tasks, where it has them (`metaworld/TASK-v3-N` on its training
+    tasks: ML1's test side, the same task_seed); else None."""
+    base, _, query = env_id.partition("?")
+    family, _, name = base.partition("/")
+    opts = dict(parse_qsl(query, keep_blank_values=True)) if query else {}
+    if family != "metaworld" or "-v3-" not in name or opts.get("test_tasks", "train") != "train":
+        return None
+    return f"{base}?{'&'.join(f'{k}={v}' for k, v in {**opts, 'test_tasks': 'held_out'}.items())}"
+
+
 def describe() -> str:
     """Every family with its examples and options, for `lcsac envs`."""
     lines = ["Environment ids: FAMILY/NAME?key=value&key=value, or any registered Gymnasium id.", ""]

@@ -17,8 +17,7 @@ import numpy as np
 
 from lcsac.figures import pyplot
 from lcsac.training import run_dir as run_files
-
-METRICS = {"return": "return_mean", "success": "success_mean"}
+from lcsac.training.logger import METRICS
 
 
 @dataclass
@@ -147,7 +146,8 @@ def plot(curves: dict[str, dict[str, Curve]], metric: str | dict[str, str] = "re
         ax.set_title(env, fontsize=10)
         ax.set_xlabel("env steps", fontsize=9)
         shown = metric.get(env, "return") if isinstance(metric, dict) else metric
-        ax.set_ylabel("success rate" if shown == "success" else "return", fontsize=9)
+        ax.set_ylabel(("success rate" if "success" in shown else "return")
+                      + (", held-out tasks" if shown.startswith("held_out") else ""), fontsize=9)
         ax.tick_params(labelsize=8)
         ax.grid(alpha=0.3)
         ax.legend(fontsize=8)

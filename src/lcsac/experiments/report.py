@@ -20,10 +20,9 @@ import numpy as np
 
 from lcsac import atomic, figures
 from lcsac.atomic import replacing
-from lcsac.experiments.plotting import Curve, plot, read_eval, run_dirs
+from lcsac.experiments.plotting import METRICS, Curve, plot, read_eval, run_dirs
 
 COLUMNS = ("env", "algorithm", "seed", "step", "metric", "value")
-METRICS = {"return": "return_mean", "success": "success_mean"}  # tidy name -> eval.csv column
 BLOCK = re.compile(r"(<!-- report:(?P<name>[\w-]+) -->\n)(?P<body>.*?)(<!-- /report -->)", re.S)
 
 

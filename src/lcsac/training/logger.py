@@ -10,6 +10,10 @@ from pathlib import Path
 from lcsac.training.run_dir import EVAL, TENSORBOARD, TRAIN
 
 EVAL_COLUMNS = ["step", "return_mean", "return_std", "success_mean", "probe_r2", "wall_s"]
+HELD_OUT_COLUMNS = ["held_out_return_mean", "held_out_success_mean"]  # where the env has held-out tasks
+# the metrics read off eval.csv (plots, summaries, tidy tables) -> their columns
+METRICS = {"return": "return_mean", "success": "success_mean", "held_out_return": "held_out_return_mean",
+           "held_out_success": "held_out_success_mean"}
 
 
 class RunLogger:
@@ -21,12 +25,13 @@ class RunLogger:
     """
 
     def __init__(self, out: Path, train_columns: list[str], keep_rows: tuple[int, int] | None = None,
-                 guard: Callable[[], None] | None = None) -> None:
+                 guard: Callable[[], None] | None = None, eval_columns: list[str] = EVAL_COLUMNS) -> None:
         from tensorboardX import SummaryWriter  # imported here: only runs with an output directory log
 
         self.train_columns = ["step", *train_columns]
+        self.eval_columns = eval_columns
         keep_eval, keep_train = keep_rows if keep_rows is not None else (None, None)
-        self._eval = self._open(out / EVAL, EVAL_COLUMNS, keep_eval)
+        self._eval = self._open(out / EVAL, eval_columns, keep_eval)
         self._train = self._open(out / TRAIN, self.train_columns, keep_train)
         self.rows = list(keep_rows) if keep_rows is not None else [0, 0]
         self.guard = guard  # the run lock's check, before every row
@@ -47,9 +52,9 @@ class RunLogger:
         return handle, csv.writer(handle)
 
     def eval_row(self, row: dict) -> None:
-        self._write(self._eval, [row.get(c) for c in EVAL_COLUMNS])
+        self._write(self._eval, [row.get(c) for c in self.eval_columns])
         self.rows[0] += 1
-        for key in ("return_mean", "return_std", "success_mean", "probe_r2"):
+        for key in ("return_mean", "return_std", "success_mean", "probe_r2", *HELD_OUT_COLUMNS):
             if row.get(key) is not None:
                 self.tb.add_scalar(f"eval/{key}", row[key], row["step"])
 

@@ -31,7 +31,7 @@ from lcsac.evaluation.evaluate import ContextSamples, evaluate, make_eval_env
 from lcsac.evaluation.policy import Policy
 from lcsac.training import checkpoint, lock
 from lcsac.training import run_dir as run_files
-from lcsac.training.logger import RunLogger
+from lcsac.training.logger import EVAL_COLUMNS, HELD_OUT_COLUMNS, RunLogger
 from lcsac.training.run_state import RunState, restore_run, save_run
 
 RESUMABLE_CHANGES = ("steps", "device", "threads")  # config fields a resume may change
@@ -90,6 +90,8 @@ class Trainer:
         seed_everything(cfg.seed)
         self.env = envs.make(cfg.env, cfg.max_episode_steps)
         self.eval_env = make_eval_env(cfg)
+        held_out = envs.held_out_id(cfg.env)  # evaluated beside the training tasks, where the env has them
+        self.held_out_env = make_eval_env(cfg, held_out) if held_out else None
         self.env.action_space.seed(cfg.seed)
         self.algorithm = algorithms.build(cfg, self.env.observation_space, self.env.action_space)
         self.history = self.algorithm.history(training=True)
@@ -243,6 +245,10 @@ class Trainer:
 
     def _evaluate(self, logger: RunLogger | None, bar: tqdm) -> None:
         result = self._call_env(self.evaluate, during=" (evaluation)")
+        if self.held_out_env is not None:
+            held = self._call_env(lambda: evaluate(self.algorithm, self.held_out_env, self.config.eval_episodes),
+                                  during=" (evaluation on the held-out tasks)")
+            result.update(held_out_return_mean=held["return_mean"], held_out_success_mean=held["success_mean"])
         row = {"step": self.step, **result, "wall_s": round(self._wall(), 3)}
         self.eval_history.append(row)
         bar.set_postfix(eval_return=f"{row['return_mean']:.2f}", refresh=False)
@@ -275,7 +281,8 @@ class Trainer:
         guard()
         self.config.to_yaml(out / run_files.CONFIG)
         columns = [*self.algorithm.stat_columns, "episode_return", "steps_per_s"]
-        return RunLogger(out, columns, keep_rows=self.run.log_rows, guard=guard)
+        evals = EVAL_COLUMNS + (HELD_OUT_COLUMNS if self.held_out_env is not None else [])
+        return RunLogger(out, columns, keep_rows=self.run.log_rows, guard=guard, eval_columns=evals)
 
     # ------------------------------------------------------------------ checkpoints
     def _save(self, directory: Path, logger: RunLogger | None, guard) -> None:
@@ -287,9 +294,13 @@ class Trainer:
         save_run(directory, self.run, self.algorithm, self.config, self._generators(), guard)
 
     def _generators(self) -> dict[str, np.random.Generator]:
-        return {"env": self.env.unwrapped.np_random, "env_action": self.env.action_space.np_random,
-                "eval_env": self.eval_env.unwrapped.np_random,
-                "eval_action": self.eval_env.action_space.np_random}
+        found = {"env": self.env.unwrapped.np_random, "env_action": self.env.action_space.np_random,
+                 "eval_env": self.eval_env.unwrapped.np_random,
+                 "eval_action": self.eval_env.action_space.np_random}
+        if self.held_out_env is not None:
+            found.update(held_out_env=self.held_out_env.unwrapped.np_random,
+                         held_out_action=self.held_out_env.action_space.np_random)
+        return found
 
     def save(self, directory: str | Path) -> None:
         """Save this model's full state (networks, optimisers, buffers, RNG states) to `directory`, under
