@@ -1,6 +1,6 @@
 """What a whole run costs, by part, against what its training steps alone cost.
 
-    python benchmarks/run_cost.py [--env "metaworld/push-v3-10?object=fixed"] [--steps 20000]
+    python benchmarks/whole_run.py [--env "metaworld/push-v3-10?object=fixed"] [--steps 20000]
                                   [--only sac lcsac] [--set eval_every=10000 ...] [--project 1000000]
 
 Each algorithm trains one whole run through `Trainer.learn(out=...)` (evaluations, checkpoints and logs
