@@ -14,47 +14,36 @@ changes them less than wall time; read them as shares and ratios, each within on
 from __future__ import annotations
 
 import argparse
-import collections
 import concurrent.futures
-import functools
 import multiprocessing
 import time
 
 from context_cost import RUNS, check_window, started  # the same runs and the same start as context_cost.py
+from whole_run import Timers
 
 DEFAULT_RUNS = ("sac", "lcsac", "lcsac-no-ln", "sac-ln")
 PARTS = ("sac updates", "encoder updates", "refresh D_rl", "context in hand", "rest")
 
 
-def timed(totals: dict, part: str, fn):
-    @functools.wraps(fn)
-    def wrapper(*args, **kwargs):
-        began = time.process_time()
-        try:
-            return fn(*args, **kwargs)
-        finally:
-            totals[part] += time.process_time() - began
-    return wrapper
-
-
 def breakdown(env: str, fields: dict, start: int, steps: int) -> dict[str, float]:
     """CPU seconds of each part over `steps` env steps after `start` random ones (learning on)."""
     model = started(env, fields, start, 1, steps)  # the random steps and the first bursts: untimed
-    totals: dict[str, float] = collections.defaultdict(float)
+    timers = Timers()
+    totals, timed = timers.totals, timers.wrap
     from lcsac.algorithms import lcsac
 
     algorithm, history = model.algorithm, model.history
     if hasattr(algorithm, "sac_update"):  # the mini-batches' draw and gather count with the updates
-        algorithm.sac_update = timed(totals, "sac updates", algorithm.sac_update)
+        algorithm.sac_update = timed("sac updates", algorithm.sac_update)
         rl = algorithm.rl_buffer
-        rl.sample_slots, rl.batch = (timed(totals, "sac updates", f) for f in (rl.sample_slots, rl.batch))
+        rl.sample_slots, rl.batch = (timed("sac updates", f) for f in (rl.sample_slots, rl.batch))
     else:  # rsac
-        algorithm.update_segments = timed(totals, "sac updates", algorithm.update_segments)
+        algorithm.update_segments = timed("sac updates", algorithm.update_segments)
     if hasattr(algorithm, "update_encoder"):
-        algorithm.update_encoder = timed(totals, "encoder updates", algorithm.update_encoder)
-        lcsac.refresh_contexts = timed(totals, "refresh D_rl", lcsac.refresh_contexts)
-    history.push = timed(totals, "context in hand", history.push)
-    history.refresh = timed(totals, "context in hand", history.refresh)
+        algorithm.update_encoder = timed("encoder updates", algorithm.update_encoder)
+        lcsac.refresh_contexts = timed("refresh D_rl", lcsac.refresh_contexts)
+    history.push = timed("context in hand", history.push)
+    history.refresh = timed("context in hand", history.refresh)
     began = time.process_time()
     model.learn(progress=False)
     totals["rest"] = time.process_time() - began - sum(totals.values())

@@ -102,10 +102,14 @@ def whole_run(env: str, fields: dict, steps: int) -> dict:
             "start": start["seconds"], "update_start": cfg.update_start}
 
 
+def steps_alone(found: dict) -> float:
+    """CPU seconds of the run's training steps: every part but evaluation, checkpoints and logs."""
+    return sum(found["totals"].get(p, 0.0) for p in (*TRAINING, "rest"))
+
+
 def steady_ms(found: dict, steps: int) -> float:
     """CPU ms a training step after the start (what `step_cost.py` times)."""
-    alone = sum(found["totals"].get(p, 0.0) for p in (*TRAINING, "rest"))
-    return 1e3 * (alone - found["start"]) / (steps - found["update_start"])
+    return 1e3 * (steps_alone(found) - found["start"]) / (steps - found["update_start"])
 
 
 def project(found: dict, steps: int, n: int, episodes: int, schedule: tuple[int, int, int]) -> dict[str, float]:
@@ -149,7 +153,7 @@ def main() -> None:
     print(f"{'part':18}" + "".join(f"{name:>12}" for name in found))
     for part in PARTS:
         print(f"{part:18}" + "".join(f"{f['totals'].get(part, 0.0):12.1f}" for f in found.values()))
-    alone = {name: sum(f["totals"].get(p, 0.0) for p in (*TRAINING, "rest")) for name, f in found.items()}
+    alone = {name: steps_alone(f) for name, f in found.items()}
     whole = {name: sum(f["totals"].values()) for name, f in found.items()}
     print(f"{'steps alone':18}" + "".join(f"{alone[n]:12.1f}" for n in found))
     print(f"{'whole run':18}" + "".join(f"{whole[n]:12.1f}" for n in found))

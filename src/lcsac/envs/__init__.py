@@ -226,10 +226,15 @@ def _gym_make(env_id: str, max_steps: int) -> gym.Env:
                        "(see 'lcsac envs'), or any registered Gymnasium id") from None
 
 
+def _split(env_id: str) -> tuple[str, dict[str, str]]:
+    """FAMILY/NAME and the options of an id."""
+    base, _, query = env_id.partition("?")
+    return base, dict(parse_qsl(query, keep_blank_values=True, strict_parsing=False)) if query else {}
+
+
 def make(env_id: str, max_episode_steps: int = 0, **options) -> gym.Env:
     """Make `env_id` in the grammar above; `options` add to (and override) those in the id."""
-    base, _, query = env_id.partition("?")
-    opts = dict(parse_qsl(query, keep_blank_values=True, strict_parsing=False)) if query else {}
+    base, opts = _split(env_id)
     opts.update({k: str(v) for k, v in options.items()})
     family, slash, name = base.partition("/")
     if slash and family in FAMILIES:
@@ -255,9 +260,8 @@ def make(env_id: str, max_episode_steps: int = 0, **options) -> gym.Env:
 def held_out_id(env_id: str) -> str | None:
     """The same env on its held-out tasks, where it has them (`metaworld/TASK-v3-N` on its training
     tasks: ML1's test side, the same task_seed); else None."""
-    base, _, query = env_id.partition("?")
+    base, opts = _split(env_id)
     family, _, name = base.partition("/")
-    opts = dict(parse_qsl(query, keep_blank_values=True)) if query else {}
     if family != "metaworld" or "-v3-" not in name or opts.get("test_tasks", "train") != "train":
         return None
     return f"{base}?{'&'.join(f'{k}={v}' for k, v in {**opts, 'test_tasks': 'held_out'}.items())}"

@@ -54,8 +54,8 @@ class RunLogger:
     def eval_row(self, row: dict) -> None:
         self._write(self._eval, [row.get(c) for c in self.eval_columns])
         self.rows[0] += 1
-        for key in ("return_mean", "return_std", "success_mean", "probe_r2", *HELD_OUT_COLUMNS):
-            if row.get(key) is not None:
+        for key in self.eval_columns:
+            if key not in ("step", "wall_s") and row.get(key) is not None:
                 self.tb.add_scalar(f"eval/{key}", row[key], row["step"])
 
     def train_row(self, step: int, stats: dict[str, float]) -> None:
