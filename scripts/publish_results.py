@@ -4,7 +4,11 @@
     python scripts/publish_results.py results/suite_point suite-point
 
 Runs still partial or failed are left out (and said so), so that every published curve reached its last
-step. `lcsac report` then regenerates the tables and figures that read it.
+step; `--partial` keeps the partial ones, for a long run carried across sittings (its curve so far).
+With `--suite ENV_DIR=ROW` (repeatable) the complete runs of the variants named by `--variant` also
+replace those cells' rows in docs/results/suite.csv, the README's table (ROW: the table's env, after the
+last "=", e.g. `lcsac_PointDynamics-v0_every=25=PointDynamics, every 25 steps`).
+`lcsac report` then regenerates the tables and figures that read them.
 """
 
 from __future__ import annotations
@@ -17,7 +21,7 @@ import tempfile
 from pathlib import Path
 
 from lcsac.experiments.plotting import run_dirs
-from lcsac.experiments.report import tidy_rows, write_table
+from lcsac.experiments.report import SUITE_VARIANTS, read_table, tidy_rows, write_table
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -26,20 +30,43 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("results", type=Path)
     parser.add_argument("name", help="the table's name: docs/results/tables/NAME.csv")
+    parser.add_argument("--partial", action="store_true", help="keep runs still in progress (not failed ones)")
+    parser.add_argument("--suite", action="append", default=[], metavar="ENV_DIR=ROW",
+                        help="put this env's complete runs into the suite table as row ROW")
+    parser.add_argument("--variant", action="append", default=[], help="the variants --suite puts in")
     args = parser.parse_args()
-    with tempfile.TemporaryDirectory() as tmp:  # the complete runs' eval.csv, in the same layout
+    suite = dict(item.rsplit("=", 1) for item in args.suite)  # env directories hold "=" themselves
+    unknown = [v for v in args.variant if v not in SUITE_VARIANTS]
+    if unknown or bool(suite) != bool(args.variant):
+        parser.error(f"--suite needs --variant, one of {', '.join(SUITE_VARIANTS)} (got {unknown or 'none'})")
+    done = set()  # (env, variant, seed) of the complete runs
+    with tempfile.TemporaryDirectory() as tmp:  # the runs' eval.csv, in the same layout
         for env, variant, run in run_dirs(args.results):
             meta = run / "checkpoint" / "meta.json"
-            if not (meta.exists() and json.loads(meta.read_text()).get("complete")):
+            if meta.exists() and json.loads(meta.read_text()).get("complete"):
+                done.add((env, variant, int(run.name.removeprefix("seed"))))
+            elif not args.partial:
                 print(f"publish: leaving out {env}/{variant}/{run.name} (not complete)", file=sys.stderr)
                 continue
             (Path(tmp) / env / variant / run.name).mkdir(parents=True)
             shutil.copy(run / "eval.csv", Path(tmp) / env / variant / run.name / "eval.csv")
         variants = {variant for _, variant, _ in run_dirs(Path(tmp))}
         rows = tidy_rows(Path(tmp), {v: v for v in variants})
+    cells = [{**r, "env": suite[r["env"]], "algorithm": SUITE_VARIANTS[r["algorithm"]]} for r in rows
+             if r["env"] in suite and r["algorithm"] in args.variant and (r["env"], r["algorithm"], r["seed"]) in done]
     out = ROOT / "docs" / "results" / "tables" / f"{args.name}.csv"
     write_table(out, rows)
     print(f"publish: {len(rows)} rows to {out.relative_to(ROOT)}")
+    missing = sorted(set(suite.values()) - {r["env"] for r in cells})
+    if missing:
+        sys.exit(f"publish: no complete {'/'.join(args.variant)} run for the suite rows {missing}; "
+                 "suite.csv left as it was")
+    if cells:
+        table = ROOT / "docs" / "results" / "suite.csv"
+        replaced = {(r["env"], r["algorithm"]) for r in cells}
+        kept = [r for r in read_table(table) if (r["env"], r["algorithm"]) not in replaced]
+        write_table(table, kept + cells)
+        print(f"publish: suite.csv cells {sorted(replaced)} from {len(cells)} rows")
 
 
 if __name__ == "__main__":

@@ -16,7 +16,7 @@ import subprocess
 import sys
 from pathlib import Path
 
-from lcsac.experiments.report import read_table, report, tidy_rows, write_table
+from lcsac.experiments.report import RETIRED, SUITE_VARIANTS, read_table, report, tidy_rows, write_table
 
 ROOT = Path(__file__).resolve().parents[1]
 # grid file -> {env directory: the table's env}
@@ -30,9 +30,6 @@ GRIDS = {
                                     "HalfCheetah, motors weakened"},
     "suite/mujoco_plain.yaml": {"HalfCheetah-v5": "HalfCheetah-v5", "Hopper-v5": "Hopper-v5"},
 }
-ALGORITHMS = {"oracle": "oracle", "SAC": "SAC", "SAC-history-3": "SAC + history", "rsac": "rsac",
-              "LC-SAC": "LC-SAC"}  # the grids' variant -> the table's column
-KEPT = {"rsac (old)"}  # columns of code that is gone, kept from the table as they are
 
 
 def main() -> None:
@@ -42,13 +39,13 @@ def main() -> None:
     parser.add_argument("--workers", type=int, default=None)
     args = parser.parse_args()
     table = ROOT / "docs" / "results" / "suite.csv"
-    rows = [r for r in read_table(table) if r["algorithm"] in KEPT] if table.exists() else []
+    rows = [r for r in read_table(table) if r["algorithm"] in RETIRED] if table.exists() else []
     for grid, envs in GRIDS.items():
         results = args.out / Path(grid).stem
         command = [sys.executable, "-m", "lcsac.cli", "run", str(ROOT / "experiments" / grid), "--out", str(results),
                    "--scale", str(args.scale), *(["--workers", str(args.workers)] if args.workers else [])]
         subprocess.run(command, check=True)
-        rows += tidy_rows(results, ALGORITHMS, envs)
+        rows += tidy_rows(results, SUITE_VARIANTS, envs)
     write_table(table, rows)
     for name in report(ROOT, check=False):
         print(f"reproduce: {name} regenerated")

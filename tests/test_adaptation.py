@@ -115,6 +115,17 @@ def test_a_gap_that_is_nowhere_needs_the_oracles_level():
     sac = oracle = np.full(10, -1.0)
     assert adaptation_time(np.full(10, -1.0), sac, oracle) == 0
     assert adaptation_time(np.full(10, -3.0), sac, oracle) is None
+
+
+def test_the_clock_runs_until_the_gap_opens():
+    """SAC and the oracle level for 4 steps (all on their way), then apart: an agent level with both
+    early and at the oracle's from step 6 adapts at 6, not 0; the oracle itself at 4, where the gap opens."""
+    sac = np.array([1.0, 2, 3, 4, 5, 5, 5, 5, 5, 5, 5, 5, 5, 5])
+    oracle = np.array([1.0, 2, 3, 4, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9])
+    agent = np.array([1.0, 2, 3, 4, 5, 5, 9, 9, 9, 9, 9, 9, 9, 9])
+    assert adaptation_time(agent, sac, oracle) == 6
+    assert adaptation_time(oracle, sac, oracle) == 4
+    assert adaptation_time(sac, sac, oracle) is None
     with pytest.raises(ValueError, match="hidden_task"):
         run_episodes(None, gym.make("Pendulum-v1"), 1, seed=0)
     assert adaptation.KINDS == ("start", "within")
@@ -140,8 +151,12 @@ def test_lcsac_adapt_reads_a_grid_of_one_env_and_writes_its_report(tiny, tmp_pat
     assert all(line.count("(reference)") == 2 for line in table[3:])  # untrained: their times are noise
     assert {p.name for p in out.iterdir()} == {"adaptation.csv", "curves.csv", "adaptation.png", "adaptation.md"}
     rows = read_table(out / "adaptation.csv")
-    assert len(rows) == 3 * 2 * 2 and {r["step"] for r in rows} == {300}  # variants × seeds × kinds of change
-    assert {r["metric"] for r in rows} == {"adaptation_start", "adaptation_within"}
+    # variants × seeds × kinds of change × (time, settled share)
+    assert len(rows) == 3 * 2 * 2 * 2 and {r["step"] for r in rows} == {300}
+    assert {r["metric"] for r in rows} == {"adaptation_start", "adaptation_within", "settled_start", "settled_within"}
+    for kind in ("start", "within"):  # the oracle's seeds settle, on average, at the pooled oracle's level
+        oracle = [r["value"] for r in rows if r["algorithm"] == "oracle" and r["metric"] == f"settled_{kind}"]
+        assert np.mean(oracle) == pytest.approx(1.0)
     block = adaptation_block(tmp_path / "docs" / "results")
     assert "| PD | episode start |" in block and "| PD | within an episode |" in block
     assert block.splitlines()[0] == "| env | after | LC-SAC | rsac | SAC-history-3 | SAC |"
@@ -176,4 +191,16 @@ def test_every_suite_env_with_a_hidden_change_gives_paired_episodes(tiny, tmp_pa
     measured = adapt.measure([tmp_path], episodes=3, progress=lambda line: None)
     assert (measured.sac, measured.oracle) == ("SAC", "oracle")
     assert measured.kinds == (("start", "within") if "every" in env else ("start",))
-    assert measured.times[("oracle", 0)] == {kind: 0 for kind in measured.kinds}
+    # the oracle closes its own gap from the step it opens (0 where it is open from the change on)
+    assert all(t is not None for t in measured.times[("oracle", 0)].values())
+
+
+def test_an_agent_that_closes_the_gap_early_and_falls_back_settles_at_the_share_it_keeps():
+    from lcsac.evaluation.adaptation import settled_share
+
+    sac, oracle = np.zeros(10), np.ones(10)
+    agent = np.array([1.0] * 5 + [0.25] * 5)
+    assert adaptation_time(agent, sac, oracle) == 0  # it did close the gap for 5 steps
+    assert settled_share(agent, sac, oracle) == pytest.approx(0.25)  # steps 5-9: a quarter of the gap
+    assert settled_share(oracle, sac, oracle) == 1.0 and settled_share(sac, sac, oracle) == 0.0
+    assert np.isnan(settled_share(agent, sac, sac))  # no gap: no share

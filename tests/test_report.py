@@ -44,3 +44,33 @@ def test_tidy_rows_read_the_run_directories_of_a_results_directory(tmp_path):
     assert [(r["env"], r["algorithm"], r["seed"], r["step"], r["value"]) for r in rows] == [
         ("PointGoal", "LC-SAC", 3, 0, -50.0), ("PointGoal", "LC-SAC", 3, 100, -20.0)]
     assert {r["metric"] for r in rows} == {"return"}  # no success column values: no success rows
+
+
+def test_the_held_out_block_puts_each_runs_held_out_success_beside_its_training_success(tmp_path):
+    from lcsac.experiments.report import held_out_block
+
+    rows = [{"env": "push", "algorithm": a, "seed": s, "step": t, "metric": m, "value": v}
+            for a, s, t, m, v in [("A", 0, 50000, "success", 0.5), ("A", 0, 100000, "success", 0.8),
+                                  ("A", 1, 100000, "success", 0.6), ("A", 0, 100000, "held_out_success", 0.6),
+                                  ("A", 1, 100000, "held_out_success", 0.5), ("A", 0, 100000, "return", 9.0),
+                                  ("B", 0, 100000, "success", 0.0), ("B", 0, 100000, "held_out_success", 0.0),
+                                  ("C", 0, 100000, "success", 0.9)]]  # C: no held-out evaluation, no line
+    (tmp_path / "tables").mkdir()
+    write_table(tmp_path / "tables" / "push-1m.csv", rows)
+    lines = held_out_block(tmp_path).splitlines()
+    # A at 100k: training (0.8, 0.6) -> 0.70 ± 0.10, held-out (0.6, 0.5) -> 0.55 ± 0.05, ratio 0.55 / 0.7
+    assert lines[2:] == ["| push-1m | push (100k) | A | 0.70 ± 0.10 (2) | 0.55 ± 0.05 (2) | 0.79 |",
+                         "| push-1m | push (100k) | B | 0.00 (1) | 0.00 (1) | - |"]
+
+
+def test_a_metaworld_figure_is_drawn_from_its_table_once_there_is_one(tmp_path):
+    from lcsac.experiments.report import META_WORLD, metaworld_figure
+
+    (tmp_path / "tables").mkdir()
+    assert metaworld_figure(tmp_path, "push-1m") is None and not (tmp_path / "metaworld").exists()
+    env, _ = META_WORLD["push-1m"]
+    write_table(tmp_path / "tables" / "push-1m.csv",
+                [{"env": env, "algorithm": "LC-SAC", "seed": 0, "step": t, "metric": m, "value": v}
+                 for t in (0, 50000) for m, v in [("success", t / 1e5), ("held_out_success", 0.0), ("return", 9.0)]])
+    path = metaworld_figure(tmp_path, "push-1m")
+    assert path == tmp_path / "metaworld" / "push-1m.png" and path.read_bytes()[:4] == b"\x89PNG"

@@ -48,22 +48,23 @@ def tensors(seg: SegmentBatch) -> SegmentBatch:
 
 def test_segments_start_at_the_episode_start_and_mask_what_follows_its_end():
     buf = filled_buffer()  # episode A: global steps 0-2 (terminated), episode B: steps 3-8
-    seg = buf.segments(np.array([0, 5]), length=3, burn_in=1)
+    seg = buf.segments(np.array([0, 5]), length=3)
     np.testing.assert_array_equal(seg.valid, [[True, True, True], [True, True, True]])
-    seg = buf.segments(np.array([1, 4]), length=3, burn_in=1)
+    seg = buf.segments(np.array([1, 4]), length=3)
     np.testing.assert_array_equal(seg.valid, [[True, True, False], [True, True, True]])
-    np.testing.assert_array_equal(seg.seq[1, 1:5], buf.transition[3:7])  # from B's start: burn-in 1
+    np.testing.assert_array_equal(seg.seq[1, 1:5], buf.transition[3:7])  # fed from B's start
     assert seg.obs[0, 2].sum() == 0 and seg.rew[0, 2] == 0  # padding is zero
     # a column that is padding in every segment is cut off
-    assert buf.segments(np.array([1, 7]), length=3, burn_in=1).valid.shape == (2, 2)
-    seg = buf.segments(np.array([1, 7]), length=3, burn_in=1)
-    # segment 0 starts at step 1 with one burn-in step (step 0, the episode start): seq = [0, e0, e1, e2]
+    seg = buf.segments(np.array([1, 7]), length=3)
+    assert seg.valid.shape == (2, 2)
+    # segment 0 starts at step 1, fed from step 0 (A's start): seq = [0, e0, e1, e2, then zeros]
     np.testing.assert_array_equal(seg.seq[0, 0], 0)
     np.testing.assert_array_equal(seg.seq[0, 1:4], buf.transition[0:3])
+    np.testing.assert_array_equal(seg.seq[0, 4:], 0)
     np.testing.assert_array_equal(seg.position[0], [1, 2, 3])
-    # segment 1 starts at step 7 (offset 4) with one burn-in step: seq = [0, e6, e7, e8]
-    np.testing.assert_array_equal(seg.seq[1, 1:4], buf.transition[6:9])
-    np.testing.assert_array_equal(seg.position[1], [1, 2, 3])
+    # segment 1 starts at step 7 (offset 4), fed from step 3 (B's start): seq = [0, e3 … e8]
+    np.testing.assert_array_equal(seg.seq[1, 1:7], buf.transition[3:9])
+    np.testing.assert_array_equal(seg.position[1], [4, 5, 6])
 
 
 def test_sampled_segments_are_chunks_of_their_episode():
@@ -78,7 +79,7 @@ def test_sampled_segments_are_chunks_of_their_episode():
 def test_td_target_along_segments_equals_a_hand_computation(monkeypatch):
     """2 segments of 3 steps; the first runs into the end of its (terminated) episode."""
     buf, agent = filled_buffer(), rsac_of()
-    seg = buf.segments(np.array([1, 4]), length=3, burn_in=10)  # A: steps 1, 2 (end), pad; B: steps 4-6
+    seg = buf.segments(np.array([1, 4]), length=3)  # A: steps 1, 2 (end), pad; B: steps 4-6
     t = tensors(seg)
     # a' = tanh of the actor's mean, log π(a'|·) = the mean of a' (deterministic, so the hand path matches)
     def sample(obs, c):
@@ -105,7 +106,7 @@ def test_td_target_along_segments_equals_a_hand_computation(monkeypatch):
 
 def test_each_loss_reaches_its_own_encoder_only():
     buf, agent = filled_buffer(), rsac_of()
-    t = tensors(buf.segments(np.array([0, 3, 5]), length=3, burn_in=10))
+    t = tensors(buf.segments(np.array([0, 3, 5]), length=3))
     actor_side = list(agent.actor_parameters)
     critic_encoders = list(agent.encoders["critic"].parameters())
 
@@ -125,7 +126,7 @@ def test_each_loss_reaches_its_own_encoder_only():
 
 def test_padding_contributes_nothing_to_either_loss():
     buf, agent = filled_buffer(), rsac_of()
-    seg = buf.segments(np.array([1, 4]), length=3, burn_in=10)
+    seg = buf.segments(np.array([1, 4]), length=3)
     assert not seg.valid.all()
     noisy = SegmentBatch(**{k: v.copy() for k, v in vars(seg).items()})
     rng = np.random.default_rng(3)
@@ -212,7 +213,8 @@ def test_every_stored_step_is_trained_on_equally_often():
 def test_a_segments_first_lstm_state_is_the_one_acting_had_there(tiny, burn_in, same):
     """200-step episodes, L = 64: the LSTM state (h, c) a segment starts from, recomputed from D_c with the
     final encoder, equals the one acting had at that step (late in its episode) when the segment is fed
-    from the episode's start (as rsac trains), and not with the burn-in of 64 steps rsac used to have."""
+    from the episode's start (as `segments` feeds it), and not with a burn-in of 64 steps (the LSTM started
+    from zeros 64 steps before the segment, as rsac's first version trained)."""
     model = Trainer(tiny(algo="rsac", env="lcsac/PointGoal-v0?episode_steps=200", steps=1199, update_start=900,
                          rl_update_every=20, segment_batch_size=2, eval_every=100_000))
     acted = []
@@ -229,11 +231,14 @@ def test_a_segments_first_lstm_state_is_the_one_acting_had_there(tiny, burn_in, 
     dc, encoder = model.algorithm.context_buffer, model.algorithm.encoders["actor"]
     steps = np.array([s for s, _ in acted]) - 1
     assert (dc.offset[steps % dc.capacity] >= 128).all()  # late in the episode: past two chunks
-    seg = tensors(dc.segments(steps % dc.capacity, length=64, burn_in=burn_in))
+    seg = tensors(dc.segments(steps % dc.capacity, length=64))
     trained = []
     with torch.no_grad():
         for seq, position in zip(seg.seq, seg.position[:, 0], strict=True):  # the state after c_{t0}'s inputs
-            _, (h, c) = encoder.recurrent(seq[None, : int(position) + 1])
+            fed = seq[: int(position) + 1]  # the zero start step, then the episode's steps before t0
+            if burn_in is not None:
+                fed = torch.cat([fed[:1], fed[-burn_in:]])
+            _, (h, c) = encoder.recurrent(fed[None])
             trained.append(torch.cat([h, c], -1).numpy().ravel())
     gap = np.abs(np.array([x for _, x in acted]) - np.array(trained)).max()
     assert (gap < 1e-5) == same, gap

@@ -134,3 +134,37 @@ def test_step_costs_whole_run_counts_the_starts_steps_once(monkeypatch):
     ratio = bench.run_ratio({"SAC": 8.0, "LC-SAC": 12.0}, {"SAC": 0.0, "LC-SAC": 48.0}, 50_000)
     assert ratio == pytest.approx(624 / 384)
     assert bench.run_ratio({"SAC": 8.0, "LC-SAC": 12.0}, {"SAC": 0.0, "LC-SAC": 0.0}, 10**6) == pytest.approx(1.5)
+
+
+def test_publish_results_writes_complete_runs_and_replaces_only_the_named_suite_cells(tmp_path, monkeypatch):
+    from lcsac.experiments.report import read_table, write_table
+
+    module = script("publish_results")
+    monkeypatch.setattr(module, "ROOT", tmp_path / "repo")
+    (tmp_path / "repo" / "docs" / "results" / "tables").mkdir(parents=True)
+    for variant, seed, complete in [("rsac", 0, True), ("rsac", 1, False), ("SAC", 0, True)]:
+        run = tmp_path / "results" / "lcsac_E-v0_every=5" / variant / f"seed{seed}"  # env dirs hold "="
+        (run / "checkpoint").mkdir(parents=True)
+        (run / "checkpoint" / "meta.json").write_text(f'{{"complete": {str(complete).lower()}}}')
+        (run / "eval.csv").write_text(f"step,return_mean\n0,-{seed + 1}\n100,-{seed + 5}\n")
+    suite = tmp_path / "repo" / "docs" / "results" / "suite.csv"
+    old = [{"env": "E", "algorithm": a, "seed": 0, "step": 100, "metric": "return", "value": v}
+           for a, v in [("rsac", -99.0), ("SAC", -42.0)]]
+    write_table(suite, old)
+    monkeypatch.setattr("sys.argv", ["publish", str(tmp_path / "results"), "rerun", "--suite", "lcsac_E-v0_every=5=E",
+                                     "--variant", "rsac"])
+    module.main()
+    table = read_table(tmp_path / "repo" / "docs" / "results" / "tables" / "rerun.csv")
+    assert {(r["algorithm"], r["seed"]) for r in table} == {("rsac", 0), ("SAC", 0)}  # seed 1 is partial
+    cells = {(r["algorithm"], r["seed"], r["step"]): r["value"] for r in read_table(suite)}
+    # the rsac cell is the complete rerun's (seed 0: -1, -5); SAC's cell is the old one, not the rerun's
+    assert cells == {("rsac", 0, 0): -1.0, ("rsac", 0, 100): -5.0, ("SAC", 0, 100): -42.0}
+    argv = ["publish", str(tmp_path / "results"), "rerun", "--suite", "lcsac_F-v0=F", "--variant", "rsac"]
+    monkeypatch.setattr("sys.argv", argv)
+    with pytest.raises(SystemExit, match="no complete rsac run for the suite rows"):
+        module.main()  # no such env directory: said so, suite.csv untouched
+    assert {(r["algorithm"], r["seed"], r["step"]): r["value"] for r in read_table(suite)} == cells
+    monkeypatch.setattr("sys.argv", ["publish", str(tmp_path / "results"), "rerun", "--partial"])
+    module.main()
+    table = read_table(tmp_path / "repo" / "docs" / "results" / "tables" / "rerun.csv")
+    assert {(r["algorithm"], r["seed"]) for r in table} == {("rsac", 0), ("rsac", 1), ("SAC", 0)}

@@ -133,10 +133,9 @@ class ContextBuffer(_Ring):
         """Uniformly sampled transitions with their windows."""
         return self.windows(self.sample_slots(n, rng), window, horizon)
 
-    def segments(self, slots: np.ndarray, length: int, burn_in: int | None = None) -> SegmentBatch:
+    def segments(self, slots: np.ndarray, length: int) -> SegmentBatch:
         """The segment of `length` steps starting at each ring slot in `slots` (see `SegmentBatch`), fed from
-        its episode's first stored step (or from at most `burn_in` steps before it), so that a segment's
-        first LSTM state is the one acting had there."""
+        its episode's first stored step, so that a segment's first LSTM state is the one acting had there."""
         step0, offset0 = self.global_step(slots), self.offset[slots]
         oldest = self.total - len(self)
         k = np.arange(length)[None, :]
@@ -146,8 +145,7 @@ class ContextBuffer(_Ring):
         length = int(valid.sum(1).max())  # no column that is padding in every segment
         steps, tslot, valid = steps[:, :length], tslot[:, :length], valid[:, :length]
 
-        cap = offset0 if burn_in is None else np.minimum(burn_in, offset0)
-        burn = np.minimum(cap, step0 - oldest)  # within the episode and the buffer
+        burn = np.minimum(offset0, step0 - oldest)  # the steps before it in its episode that are still stored
         first = step0 - burn
         # seq position p + 1 holds e_{first + p} while that step continues the episode (its offset follows)
         rel = np.arange(int(burn.max()) + length)[None, :]
@@ -185,7 +183,7 @@ class SegmentBatch:
     """Segments of L consecutive env steps t0 … t0+L-1 of one episode each, for recurrent SAC.
 
     seq      [B, T, |e|]   encoder input: a zero start step, then e_first … e_{t0+L-1} (zeros after the
-                           episode's end); first = t0 - burn-in, the episode start where that is closer
+                           episode's end); first is the episode's first stored step
     position [B, L+1]      index of c_{t0+k} among the encoder's outputs (k = 0 … L; c_{t0+L} is the last
                            step's c'): the output after the start step and e_first … e_{t0+k-1}
     valid    [B, L]        step t0+k is a real step of the segment's episode (later steps are padding)

@@ -88,13 +88,25 @@ def mean_curve(parts: list[np.ndarray]) -> np.ndarray:
 def adaptation_time(agent: np.ndarray, sac: np.ndarray, oracle: np.ndarray, share: float = SHARE,
                     hold: int = HOLD) -> int | None:
     """The first step k after a change from which `agent` closes `share` of the gap from `sac` to `oracle`
-    at every step of k … k + hold - 1 (None: never, within the curves' common length)."""
+    at every step of k … k + hold - 1 (None: never, within the curves' common length). The clock runs
+    at least until the gap first opens: while SAC's reward equals the oracle's (early steps of a reach,
+    where every arm is still on its way) a match says nothing of what the agent has found out."""
     n = min(len(agent), len(sac), len(oracle))
     agent, sac, oracle = agent[:n], sac[:n], oracle[:n]
     gap = oracle - sac
     tol = 0.05 * max(float(np.max(np.abs(gap))) if n else 0.0, 1e-12)  # no gap: within 5 % of the largest
     closed = np.where(gap > tol, agent - sac >= share * gap, agent >= oracle - tol)
-    for k in range(n - hold + 1):
+    opens = np.flatnonzero(gap > tol)
+    for k in range(int(opens[0]) if len(opens) else 0, n - hold + 1):
         if closed[k:k + hold].all():
             return k
     return None
+
+
+def settled_share(agent: np.ndarray, sac: np.ndarray, oracle: np.ndarray) -> float:
+    """The share of the SAC-to-oracle gap `agent` closes over the second half of the curves (summed reward
+    over SAC's, over the oracle's over SAC's): where it settles, which a time alone does not say (an agent
+    can close the gap for a while early on and then fall back). NaN where the oracle is not ahead there."""
+    n = min(len(agent), len(sac), len(oracle))
+    gap = float((oracle[n // 2:n] - sac[n // 2:n]).sum())
+    return float((agent[n // 2:n] - sac[n // 2:n]).sum()) / gap if gap > 0 else float("nan")

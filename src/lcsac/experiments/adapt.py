@@ -38,6 +38,7 @@ class Measured:
     steps: dict[tuple[str, int], int] = field(default_factory=dict)  # (label, seed) -> training step
     curves: dict[tuple[str, int], dict[str, np.ndarray]] = field(default_factory=dict)  # -> kind -> curve
     times: dict[tuple[str, int], dict[str, int | None]] = field(default_factory=dict)
+    settled: dict[tuple[str, int], dict[str, float]] = field(default_factory=dict)  # -> kind -> share
     kinds: tuple[str, ...] = ()
 
     @property
@@ -117,6 +118,8 @@ def measure(paths: list[Path], episodes: int = 40, seed: int = 0, share: float =
         m.curves[key] = {kind: adaptation.mean_curve(p[kind]) for kind in m.kinds}
         m.times[key] = {kind: adaptation.adaptation_time(m.curves[key][kind], pooled[sac][kind],
                                                          pooled[oracle][kind], share, hold) for kind in m.kinds}
+        m.settled[key] = {kind: adaptation.settled_share(m.curves[key][kind], pooled[sac][kind],
+                                                          pooled[oracle][kind]) for kind in m.kinds}
     return m
 
 
@@ -132,15 +135,18 @@ def _role(found: set[str], given: str | None, name: str, option: str) -> str:
 
 
 def summary(m: Measured) -> list[dict]:
-    """Per variant and kind of change: seeds, how many reached the share, mean and std of their times."""
+    """Per variant and kind of change: seeds, how many reached the share, mean and std of their times, and
+    the mean share of the gap they settle at."""
     rows = []
     for label in m.labels:
         keys = [key for key in m.times if key[0] == label]
         for kind in m.kinds:
             reached = [m.times[key][kind] for key in keys if m.times[key][kind] is not None]
+            settled = [m.settled[key][kind] for key in keys if np.isfinite(m.settled[key][kind])]
             rows.append({"variant": label, "kind": kind, "seeds": len(keys), "reached": len(reached),
                          "mean": float(np.mean(reached)) if reached else None,
-                         "std": float(np.std(reached)) if reached else None})
+                         "std": float(np.std(reached)) if reached else None,
+                         "settled": float(np.mean(settled)) if settled else None})
     return rows
 
 
@@ -151,6 +157,8 @@ def table(m: Measured) -> str:
     for row in summary(m):
         cell = ("never" if row["reached"] == 0 else f"{row['mean']:.1f} ± {row['std']:.1f}"
                 + ("" if row["reached"] == row["seeds"] else f" ({row['reached']} of {row['seeds']} seeds)"))
+        if row["settled"] is not None and row["variant"] not in (m.sac, m.oracle):
+            cell += f", settles at {row['settled']:.0%}"
         if row["variant"] in (m.sac, m.oracle):
             cell = f"{cell} (reference)"
         cells.setdefault(row["variant"], [str(row["seeds"])]).append(cell)
@@ -158,7 +166,7 @@ def table(m: Measured) -> str:
     return "\n".join(out) + "\n"
 
 
-def figure(m: Measured):
+def figure(m: Measured, name: str | None = None):
     plt = figures.pyplot()
     fig, axes = plt.subplots(1, len(m.kinds), figsize=(5.2 * len(m.kinds), 3.8), squeeze=False)
     for ax, kind in zip(axes[0], m.kinds, strict=True):
@@ -173,17 +181,21 @@ def figure(m: Measured):
         ax.set_xlabel(f"steps {KIND_TITLES[kind]}")
         ax.set_ylabel("reward per step")
     axes[0][0].legend(fontsize=8)
-    fig.suptitle(f"{m.env}: reward after each hidden change, mean over seeds ± ½ std\n(adaptation: "
+    fig.suptitle(f"{name or m.env}: reward after each hidden change, mean over seeds ± ½ std\n(adaptation: "
                  f"{m.share:.0%} of the {m.sac}→{m.oracle} gap, held {m.hold} steps)", fontsize=9)
     fig.tight_layout()
     return fig
 
 
 def tidy_rows(m: Measured, env_name: str | None = None) -> list[dict]:
-    """The adaptation times as tidy rows (metric adaptation_start / adaptation_within, NaN: never)."""
-    return [{"env": env_name or m.env, "algorithm": label, "seed": seed, "step": m.steps[(label, seed)],
-             "metric": f"adaptation_{kind}", "value": float("nan") if t is None else float(t)}
-            for (label, seed), times in m.times.items() for kind, t in times.items()]
+    """The adaptation times as tidy rows (metric adaptation_start / adaptation_within, NaN: never), and the
+    share of the gap each run settles at (settled_start / settled_within)."""
+    times = [{"env": env_name or m.env, "algorithm": label, "seed": seed, "step": m.steps[(label, seed)],
+              "metric": f"adaptation_{kind}", "value": float("nan") if t is None else float(t)}
+             for (label, seed), by_kind in m.times.items() for kind, t in by_kind.items()]
+    return times + [{"env": env_name or m.env, "algorithm": label, "seed": seed, "step": m.steps[(label, seed)],
+                     "metric": f"settled_{kind}", "value": v}
+                    for (label, seed), by_kind in m.settled.items() for kind, v in by_kind.items()]
 
 
 def write(m: Measured, out: Path, env_name: str | None = None) -> None:
@@ -195,9 +207,10 @@ def write(m: Measured, out: Path, env_name: str | None = None) -> None:
         for (label, seed), by_kind in m.curves.items():
             for kind, curve in by_kind.items():
                 writer.writerows([label, seed, kind, k, f"{v:.6g}"] for k, v in enumerate(curve))
-    figures.save(figure(m), out / "adaptation.png", formats=(".png",))
+    figures.save(figure(m, env_name), out / "adaptation.png", formats=(".png",))
     atomic.write_text(out / "adaptation.md", f"# {env_name or m.env}: how fast each agent adapts\n\n{table(m)}\n"
                       f"![reward after each change](adaptation.png)\n\nAdaptation time: the first step after a "
                       f"change from which the variant's mean reward closes {m.share:.0%} of the gap from "
                       f"{m.sac}'s to {m.oracle}'s and keeps it for {m.hold} steps; mean ± std over the seeds that "
-                      "get there. Every run played the same seeded episodes.\n")
+                      "get there; it settles at the share of the gap it closes over the second half of the "
+                      "steps shown. Every run played the same seeded episodes.\n")

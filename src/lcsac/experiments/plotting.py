@@ -148,6 +148,8 @@ def plot(curves: dict[str, dict[str, Curve]], metric: str | dict[str, str] = "re
         shown = metric.get(env, "return") if isinstance(metric, dict) else metric
         ax.set_ylabel(("success rate" if "success" in shown else "return")
                       + (", held-out tasks" if shown.startswith("held_out") else ""), fontsize=9)
+        if "success" in shown:
+            ax.set_ylim(-0.03, 1.03)  # a rate: the whole range, so that 0.1 does not look like 1
         ax.tick_params(labelsize=8)
         ax.grid(alpha=0.3)
         ax.legend(fontsize=8)

@@ -109,7 +109,10 @@ class Row:
     digits: int = 2
 
 
-SUITE_ALGORITHMS = ("oracle", "SAC", "SAC + history", "rsac (old)", "rsac", "LC-SAC")
+RETIRED = ("rsac (old)",)  # columns whose code is gone: kept in suite.csv as they are, never rerun
+SUITE_ALGORITHMS = ("oracle", "SAC", "SAC + history", *RETIRED, "rsac", "LC-SAC")
+SUITE_VARIANTS = {"oracle": "oracle", "SAC": "SAC", "SAC-history-3": "SAC + history", "rsac": "rsac",
+                  "LC-SAC": "LC-SAC"}  # the suite grids' variant -> the table's column
 SUITE_ROWS = [
     Row("PointGoal (50k)", "PointGoal"),
     Row("PointDynamics, per episode (50k)", "PointDynamics"),
@@ -159,6 +162,27 @@ def suite_figure(data: Path) -> Path:
     return figures.save(fig, data / "suite" / "today.png", formats=(".png",), dpi=110)
 
 
+# Meta-World tables drawn with their held-out goals: table -> (its env, the figure's title)
+META_WORLD = {"push-1m": ("metaworld_push-v3-10_object=fixed", "push-v3-10 at 1e6 steps, object fixed, goal hidden"),
+              "reach-rerun": ("metaworld_reach-v3-10_object=fixed", "reach-v3-10, object fixed, goal hidden")}
+
+
+def metaworld_figure(data: Path, name: str) -> Path | None:
+    """A Meta-World table's runs as far as they got: success on the training and on the held-out goals, and
+    the return, one line per algorithm (docs/results/metaworld/NAME.png; none while the table is not there)."""
+    env, title = META_WORLD[name]
+    path = data / "tables" / f"{name}.csv"
+    if not path.exists():
+        return None
+    rows = read_table(path)
+    metrics = {"success, training goals": "success", "success, held-out goals": "held_out_success",
+               "return, training goals": "return"}
+    panels = {panel: curves(rows, env, metric) for panel, metric in metrics.items()}
+    fig = plot(panels, metrics, title=f"Meta-World ML1 {title}")
+    (data / "metaworld").mkdir(exist_ok=True)
+    return figures.save(fig, data / "metaworld" / f"{name}.png", formats=(".png",), dpi=110)
+
+
 ADAPT_ALGORITHMS = ("LC-SAC", "rsac", "SAC-history-3", "SAC")
 ADAPT_KINDS = {"adaptation_start": "episode start", "adaptation_within": "within an episode"}
 
@@ -166,7 +190,8 @@ ADAPT_KINDS = {"adaptation_start": "episode start", "adaptation_within": "within
 def adaptation_block(data: Path) -> str:
     """Steps until each agent closes 90 % of the SAC-to-oracle gap after a hidden change (`lcsac adapt`
     tables under docs/results/adaptation/), env × kind of change × algorithm: mean ± std over the seeds
-    that get there, `never`, or how many of the seeds got there."""
+    that get there, `never`, or how many of the seeds got there; then the mean share of the gap it
+    settles at (over the second half of the steps after the change)."""
     rows = [r for path in sorted((data / "adaptation").glob("*/adaptation.csv")) for r in read_table(path)]
     order = [line.env for line in SUITE_ROWS]
     envs = sorted({r["env"] for r in rows}, key=lambda e: (order.index(e) if e in order else len(order), e))
@@ -182,15 +207,41 @@ def adaptation_block(data: Path) -> str:
                     f"{np.mean(reached):.1f} ± {np.std(reached):.1f}"
                 if reached and len(reached) < len(values):
                     cell += f" ({len(reached)} of {len(values)} seeds)"
+                settled = [r["value"] for r in rows if (r["env"], r["metric"], r["algorithm"]) ==
+                           (env, metric.replace("adaptation", "settled"), algorithm) and np.isfinite(r["value"])]
+                if settled and algorithm != "SAC":
+                    cell += f", settles at {np.mean(settled):.0%}"
                 cells.append(cell)
             if any(c != "-" for c in cells):
                 out.append(f"| {env} | {title} | " + " | ".join(cells) + " |")
     return "\n".join(out) + "\n"
 
 
-FIGURES: dict[str, Callable[[Path], Path]] = {"suite": suite_figure}  # drawn by `lcsac report` (not checked)
+def held_out_block(data: Path) -> str:
+    """Success on ML1's held-out goals beside the training goals at each Meta-World run's last evaluation:
+    every tidy table under docs/results/tables with held-out evaluations, a line per (table, env,
+    algorithm), mean ± std over seeds, and the ratio of the two means."""
+    out = ["| table | env (steps) | algorithm | training goals | held-out goals | held-out / training |",
+           "| --- | --- | --- | --- | --- | --- |"]
+    for path in sorted((data / "tables").glob("*.csv")):
+        rows = [r for r in read_table(path) if r["metric"] in ("success", "held_out_success")]
+        held = sorted({(r["env"], r["algorithm"]) for r in rows if r["metric"] == "held_out_success"})
+        for env in sorted({e for e, _ in held}):
+            train, test = finals(rows, env, "success"), finals(rows, env, "held_out_success")
+            for algorithm in (a for e, a in held if e == env):
+                t, h = train[algorithm], test[algorithm]
+                ratio = f"{h.values.mean() / t.values.mean():.2f}" if t.values.mean() > 0 else "-"
+                out.append(f"| {path.stem} | {env} ({h.step // 1000}k) | {algorithm} | {t.cell(2)} | "
+                           f"{h.cell(2)} | {ratio} |")
+    return "\n".join(out) + "\n"
+
+
+# drawn by `lcsac report` (not checked)
+FIGURES: dict[str, Callable[[Path], Path | None]] = {"suite": suite_figure} | {
+    name: (lambda data, name=name: metaworld_figure(data, name)) for name in META_WORLD}
 # name -> (the tidy tables' directory -> the block's text)
-BLOCKS: dict[str, Callable[[Path], str]] = {"suite": suite_block, "adaptation": adaptation_block}
+BLOCKS: dict[str, Callable[[Path], str]] = {"suite": suite_block, "adaptation": adaptation_block,
+                                            "held-out": held_out_block}
 
 
 def render(text: str, data: Path) -> tuple[str, list[str]]:
