@@ -184,6 +184,7 @@ def metaworld_figure(data: Path, name: str) -> Path | None:
 
 
 ADAPT_ALGORITHMS = ("LC-SAC", "rsac", "SAC-history-3", "SAC")
+ADAPT_REFERENCE = "SAC"  # the gap is measured from its reward: it settles at 0 by definition
 ADAPT_KINDS = {"adaptation_start": "episode start", "adaptation_within": "within an episode"}
 
 
@@ -192,24 +193,26 @@ def adaptation_block(data: Path) -> str:
     tables under docs/results/adaptation/), env × kind of change × algorithm: mean ± std over the seeds
     that get there, `never`, or how many of the seeds got there; then the mean share of the gap it
     settles at (over the second half of the steps after the change)."""
-    rows = [r for path in sorted((data / "adaptation").glob("*/adaptation.csv")) for r in read_table(path)]
+    values: dict[tuple[str, str, str], list[float]] = {}  # (env, metric, algorithm) -> one value per seed
+    for path in sorted((data / "adaptation").glob("*/adaptation.csv")):
+        for r in read_table(path):
+            values.setdefault((r["env"], r["metric"], r["algorithm"]), []).append(r["value"])
     order = [line.env for line in SUITE_ROWS]
-    envs = sorted({r["env"] for r in rows}, key=lambda e: (order.index(e) if e in order else len(order), e))
+    envs = sorted({env for env, _, _ in values}, key=lambda e: (order.index(e) if e in order else len(order), e))
     out = ["| env | after | " + " | ".join(ADAPT_ALGORITHMS) + " |", "| --- | --- |" + " --- |" * len(ADAPT_ALGORITHMS)]
     for env in envs:
         for metric, title in ADAPT_KINDS.items():
             cells = []
             for algorithm in ADAPT_ALGORITHMS:
-                key = (env, metric, algorithm)
-                values = [r["value"] for r in rows if (r["env"], r["metric"], r["algorithm"]) == key]
-                reached = [v for v in values if np.isfinite(v)]
-                cell = "-" if not values else "never" if not reached else \
+                times = values.get((env, metric, algorithm), [])
+                reached = [v for v in times if np.isfinite(v)]
+                cell = "-" if not times else "never" if not reached else \
                     f"{np.mean(reached):.1f} ± {np.std(reached):.1f}"
-                if reached and len(reached) < len(values):
-                    cell += f" ({len(reached)} of {len(values)} seeds)"
-                settled = [r["value"] for r in rows if (r["env"], r["metric"], r["algorithm"]) ==
-                           (env, metric.replace("adaptation", "settled"), algorithm) and np.isfinite(r["value"])]
-                if settled and algorithm != "SAC":
+                if reached and len(reached) < len(times):
+                    cell += f" ({len(reached)} of {len(times)} seeds)"
+                settled = [v for v in values.get((env, metric.replace("adaptation", "settled"), algorithm), [])
+                           if np.isfinite(v)]
+                if settled and algorithm != ADAPT_REFERENCE:
                     cell += f", settles at {np.mean(settled):.0%}"
                 cells.append(cell)
             if any(c != "-" for c in cells):
