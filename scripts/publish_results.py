@@ -8,6 +8,8 @@ step; `--partial` keeps the partial ones, for a long run carried across sittings
 With `--suite ENV_DIR=ROW` (repeatable) the complete runs of the variants named by `--variant` also
 replace those cells' rows in docs/results/suite.csv, the README's table (ROW: the table's env, after the
 last "=", e.g. `lcsac_PointDynamics-v0_every=25=PointDynamics, every 25 steps`).
+With `--merge` only the published runs' rows are replaced, in both tables, and the others kept: a grid's
+runs trained in several results directories, or a table that holds runs whose directories are gone.
 `lcsac report` then regenerates the tables and figures that read them.
 """
 
@@ -34,6 +36,9 @@ def main() -> None:
     parser.add_argument("--suite", action="append", default=[], metavar="ENV_DIR=ROW",
                         help="put this env's complete runs into the suite table as row ROW")
     parser.add_argument("--variant", action="append", default=[], help="the variants --suite puts in")
+    parser.add_argument("--merge", action="store_true",
+                        help="replace only these runs' rows (env, algorithm, seed), in the table and in the suite "
+                             "cells, and keep the others: runs of one grid trained in several results directories")
     args = parser.parse_args()
     suite = dict(item.rsplit("=", 1) for item in args.suite)  # env directories hold "=" themselves
     unknown = [v for v in args.variant if v not in SUITE_VARIANTS]
@@ -55,7 +60,7 @@ def main() -> None:
     cells = [{**r, "env": suite[r["env"]], "algorithm": SUITE_VARIANTS[r["algorithm"]]} for r in rows
              if r["env"] in suite and r["algorithm"] in args.variant and (r["env"], r["algorithm"], r["seed"]) in done]
     out = ROOT / "docs" / "results" / "tables" / f"{args.name}.csv"
-    write_table(out, rows)
+    write_table(out, (_others(out, rows) if args.merge and out.exists() else []) + rows)
     print(f"publish: {len(rows)} rows to {out.relative_to(ROOT)}")
     missing = sorted(set(suite.values()) - {r["env"] for r in cells})
     if missing:
@@ -64,9 +69,16 @@ def main() -> None:
     if cells:
         table = ROOT / "docs" / "results" / "suite.csv"
         replaced = {(r["env"], r["algorithm"]) for r in cells}
-        kept = [r for r in read_table(table) if (r["env"], r["algorithm"]) not in replaced]
+        kept = _others(table, cells) if args.merge else [r for r in read_table(table)
+                                                          if (r["env"], r["algorithm"]) not in replaced]
         write_table(table, kept + cells)
         print(f"publish: suite.csv cells {sorted(replaced)} from {len(cells)} rows")
+
+
+def _others(table: Path, rows: list[dict]) -> list[dict]:
+    """The rows of `table` that belong to none of the runs (env, algorithm, seed) in `rows`."""
+    runs = {(r["env"], r["algorithm"], r["seed"]) for r in rows}
+    return [r for r in read_table(table) if (r["env"], r["algorithm"], r["seed"]) not in runs]
 
 
 if __name__ == "__main__":

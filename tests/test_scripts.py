@@ -168,3 +168,16 @@ def test_publish_results_writes_complete_runs_and_replaces_only_the_named_suite_
     module.main()
     table = read_table(tmp_path / "repo" / "docs" / "results" / "tables" / "rerun.csv")
     assert {(r["algorithm"], r["seed"]) for r in table} == {("rsac", 0), ("rsac", 1), ("SAC", 0)}
+    # --merge: a second results directory with rsac seed 2 adds its rows to both tables, keeping the rest
+    run = tmp_path / "more" / "lcsac_E-v0_every=5" / "rsac" / "seed2"
+    (run / "checkpoint").mkdir(parents=True)
+    (run / "checkpoint" / "meta.json").write_text('{"complete": true}')
+    (run / "eval.csv").write_text("step,return_mean\n0,-3\n100,-7\n")
+    monkeypatch.setattr("sys.argv", ["publish", str(tmp_path / "more"), "rerun", "--merge", "--suite",
+                                     "lcsac_E-v0_every=5=E", "--variant", "rsac"])
+    module.main()
+    table = read_table(tmp_path / "repo" / "docs" / "results" / "tables" / "rerun.csv")
+    assert {(r["algorithm"], r["seed"]) for r in table} == {("rsac", 0), ("rsac", 1), ("rsac", 2), ("SAC", 0)}
+    assert sorted(r["value"] for r in table if r["seed"] == 2) == [-7.0, -3.0]
+    merged = {(r["algorithm"], r["seed"], r["step"]): r["value"] for r in read_table(suite)}
+    assert merged == {**cells, ("rsac", 2, 0): -3.0, ("rsac", 2, 100): -7.0}
