@@ -60,8 +60,9 @@ def main() -> None:
     cells = [{**r, "env": suite[r["env"]], "algorithm": SUITE_VARIANTS[r["algorithm"]]} for r in rows
              if r["env"] in suite and r["algorithm"] in args.variant and (r["env"], r["algorithm"], r["seed"]) in done]
     out = ROOT / "docs" / "results" / "tables" / f"{args.name}.csv"
-    write_table(out, (_others(out, rows) if args.merge and out.exists() else []) + rows)
-    print(f"publish: {len(rows)} rows to {out.relative_to(ROOT)}")
+    kept = _others(out, rows) if args.merge and out.exists() else []
+    write_table(out, kept + rows)
+    print(f"publish: {len(rows)} rows to {out.relative_to(ROOT)}" + (f" beside {len(kept)} kept" if kept else ""))
     missing = sorted(set(suite.values()) - {r["env"] for r in cells})
     if missing:
         sys.exit(f"publish: no complete {'/'.join(args.variant)} run for the suite rows {missing}; "

@@ -193,6 +193,8 @@ def test_every_suite_env_with_a_hidden_change_gives_paired_episodes(tiny, tmp_pa
     assert measured.kinds == (("start", "within") if "every" in env else ("start",))
     # the oracle closes its own gap from the step it opens (0 where it is open from the change on)
     assert all(t is not None for t in measured.times[("oracle", 0)].values())
+    # and SAC, the reference, closes none of it, wherever the two happen to be level for a while
+    assert all(t is None for t in measured.times[("SAC", 0)].values())
 
 
 def test_an_agent_that_closes_the_gap_early_and_falls_back_settles_at_the_share_it_keeps():

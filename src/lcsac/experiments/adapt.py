@@ -116,8 +116,10 @@ def measure(paths: list[Path], episodes: int = 40, seed: int = 0, share: float =
               for label in (sac, oracle)}
     for key, p in parts.items():
         m.curves[key] = {kind: adaptation.mean_curve(p[kind]) for kind in m.kinds}
-        m.times[key] = {kind: adaptation.adaptation_time(m.curves[key][kind], pooled[sac][kind],
-                                                         pooled[oracle][kind], share, hold) for kind in m.kinds}
+        # the reference closes none of the gap from itself: never, by definition (where the oracle is no
+        # better for `hold` steps, a noisy row such as HalfCheetah's would otherwise give it a time)
+        m.times[key] = {kind: None if key[0] == sac else adaptation.adaptation_time(
+            m.curves[key][kind], pooled[sac][kind], pooled[oracle][kind], share, hold) for kind in m.kinds}
         m.settled[key] = {kind: adaptation.settled_share(m.curves[key][kind], pooled[sac][kind],
                                                           pooled[oracle][kind]) for kind in m.kinds}
     return m
@@ -181,7 +183,7 @@ def figure(m: Measured, name: str | None = None):
         ax.set_xlabel(f"steps {KIND_TITLES[kind]}")
         ax.set_ylabel("reward per step")
     axes[0][0].legend(fontsize=8)
-    fig.suptitle(f"{name or m.env}: reward after each hidden change, mean over seeds ± ½ std\n(adaptation: "
+    fig.suptitle(f"{name or m.env}:\nreward after each hidden change, mean over seeds ± ½ std\n(adaptation: "
                  f"{m.share:.0%} of the {m.sac}→{m.oracle} gap, held {m.hold} steps)", fontsize=9)
     fig.tight_layout()
     return fig
