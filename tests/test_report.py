@@ -30,9 +30,15 @@ def test_a_cell_is_the_seeds_mean_and_std_at_the_last_step_all_reached(tmp_path)
                                ("B", 0, 10, 5.0), ("B", 0, 20, 6.0), ("B", 1, 10, 7.0)]]
     write_table(tmp_path / "t.csv", rows)
     assert read_table(tmp_path / "t.csv") == sorted(rows, key=lambda r: (r["algorithm"], r["seed"], r["step"]))
-    table = results_table(rows, [Row("e (20)", "e", digits=1)], ("A", "B", "C"), bold="A")
-    # A at 20: -2, -4 -> mean -3, std 1; B's seed 1 stopped at 10: both seeds there (5, 7), said so; no C
+    table = results_table(rows, [Row("e (20)", "e", digits=1)], ("A", "B", "C"))
+    # A at 20: -2, -4 -> mean -3, std 1; B's seed 1 stopped at 10: both seeds there (5, 7), said so; no C.
+    # In bold the best mean at the row's last step: A's (B's is higher, but short of the last step)
     assert table.splitlines()[-1] == "| e (20) | **−3.0 ± 1.0 (2)** | 6.0 ± 1.0 at 10 (2) | - |"
+    rows.append({"env": "e", "algorithm": "B", "seed": 1, "step": 20, "metric": "return", "value": 8.0})
+    table = results_table(rows, [Row("e (20)", "e", digits=1)], ("A", "B", "C"), reference=("B",))
+    assert table.splitlines()[-1] == "| e (20) | **−3.0 ± 1.0 (2)** | 7.0 ± 1.0 (2) | - |"  # B: the reference
+    table = results_table(rows, [Row("e (20)", "e", digits=1)], ("A", "B", "C"))
+    assert table.splitlines()[-1] == "| e (20) | −3.0 ± 1.0 (2) | **7.0 ± 1.0 (2)** | - |"
 
 
 def test_tidy_rows_read_the_run_directories_of_a_results_directory(tmp_path):

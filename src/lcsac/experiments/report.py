@@ -125,21 +125,26 @@ SUITE_ROWS = [
 ]
 
 
-def results_table(rows: list[dict], lines: list[Row], algorithms: tuple[str, ...], bold: str) -> str:
-    """A Markdown table, env × algorithm, one cell per (env, algorithm): mean ± std (seeds)."""
+def results_table(rows: list[dict], lines: list[Row], algorithms: tuple[str, ...],
+                  reference: tuple[str, ...] = ("oracle",)) -> str:
+    """A Markdown table, env × algorithm, one cell per (env, algorithm): mean ± std (seeds); in bold the
+    highest mean at the row's last step (at its digits) among the algorithms but the `reference` ones."""
     out = ["| env (steps) | " + " | ".join(algorithms) + " |", "| --- |" + " --- |" * len(algorithms)]
     for line in lines:
         found = finals(rows, line.env, line.metric)
+        means = {a: round(float(f.values.mean()), line.digits) for a, f in found.items()
+                 if a in algorithms and a not in reference and f.step == f.steps}
+        best = max(means.values(), default=None)
         cells = []
         for algorithm in algorithms:
             cell = found[algorithm].cell(line.digits) if algorithm in found else "-"
-            cells.append(f"**{cell}**" if algorithm == bold and algorithm in found else cell)
+            cells.append(f"**{cell}**" if best is not None and means.get(algorithm) == best else cell)
         out.append(f"| {line.label} | " + " | ".join(cells) + " |")
     return "\n".join(out) + "\n"
 
 
 def suite_block(data: Path) -> str:
-    return results_table(read_table(data / "suite.csv"), SUITE_ROWS, SUITE_ALGORITHMS, bold="LC-SAC")
+    return results_table(read_table(data / "suite.csv"), SUITE_ROWS, SUITE_ALGORITHMS)
 
 
 def curves(rows: list[dict], env: str, metric: str) -> dict[str, Curve]:
