@@ -70,16 +70,15 @@ def main() -> None:
     if cells:
         table = ROOT / "docs" / "results" / "suite.csv"
         replaced = {(r["env"], r["algorithm"]) for r in cells}
-        kept = _others(table, cells) if args.merge else [r for r in read_table(table)
-                                                          if (r["env"], r["algorithm"]) not in replaced]
+        kept = _others(table, cells, ("env", "algorithm", "seed") if args.merge else ("env", "algorithm"))
         write_table(table, kept + cells)
         print(f"publish: suite.csv cells {sorted(replaced)} from {len(cells)} rows")
 
 
-def _others(table: Path, rows: list[dict]) -> list[dict]:
-    """The rows of `table` that belong to none of the runs (env, algorithm, seed) in `rows`."""
-    runs = {(r["env"], r["algorithm"], r["seed"]) for r in rows}
-    return [r for r in read_table(table) if (r["env"], r["algorithm"], r["seed"]) not in runs]
+def _others(table: Path, rows: list[dict], fields: tuple[str, ...] = ("env", "algorithm", "seed")) -> list[dict]:
+    """The rows of `table` whose `fields` match none of `rows`' (by default: none of their runs)."""
+    taken = {tuple(r[f] for f in fields) for r in rows}
+    return [r for r in read_table(table) if tuple(r[f] for f in fields) not in taken]
 
 
 if __name__ == "__main__":
