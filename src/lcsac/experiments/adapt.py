@@ -192,12 +192,12 @@ def figure(m: Measured, name: str | None = None):
 def tidy_rows(m: Measured, env_name: str | None = None) -> list[dict]:
     """The adaptation times as tidy rows (metric adaptation_start / adaptation_within, NaN: never), and the
     share of the gap each run settles at (settled_start / settled_within)."""
-    times = [{"env": env_name or m.env, "algorithm": label, "seed": seed, "step": m.steps[(label, seed)],
-              "metric": f"adaptation_{kind}", "value": float("nan") if t is None else float(t)}
-             for (label, seed), by_kind in m.times.items() for kind, t in by_kind.items()]
-    return times + [{"env": env_name or m.env, "algorithm": label, "seed": seed, "step": m.steps[(label, seed)],
-                     "metric": f"settled_{kind}", "value": v}
-                    for (label, seed), by_kind in m.settled.items() for kind, v in by_kind.items()]
+    times = {key: {kind: float("nan") if t is None else float(t) for kind, t in by_kind.items()}
+             for key, by_kind in m.times.items()}
+    return [{"env": env_name or m.env, "algorithm": label, "seed": seed, "step": m.steps[(label, seed)],
+             "metric": f"{what}_{kind}", "value": v}
+            for what, by_run in (("adaptation", times), ("settled", m.settled))
+            for (label, seed), by_kind in by_run.items() for kind, v in by_kind.items()]
 
 
 def write(m: Measured, out: Path, env_name: str | None = None) -> None:
