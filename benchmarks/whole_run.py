@@ -6,10 +6,11 @@
 Each algorithm trains one whole run through `Trainer.learn(out=...)` (evaluations, checkpoints and logs
 included) in a fresh process, one thread, with every part wrapped in a CPU timer (`time.process_time`; a
 part called inside another counts for the outer one): the env step, acting, the context in hand, storing,
-the updates, then evaluation, checkpoints and logs. *Steps alone* is what `step_cost.py` times: every part
-but evaluation, checkpoints and logs. The whole run over its steps alone is the overhead ratio. *Start* is
-the steps alone up to the first step after the first bursts (the random steps, LC-SAC's encoder warm-up),
-*ms a step after* the rest of them per step: `step_cost.py`'s figure, and LC-SAC's over SAC's its target.
+the updates (their mini-batches' draw included), LC-SAC's refresh of D_rl, then evaluation, checkpoints and
+logs. *Steps alone* is what `step_cost.py` times: every part but evaluation, checkpoints and logs. The whole
+run over its steps alone is the overhead ratio. *Start* is the steps alone up to the first step after the
+first bursts (the random steps, LC-SAC's encoder warm-up), *ms a step after* the rest of them per step:
+`step_cost.py`'s figure, and LC-SAC's over SAC's its target.
 
 `--project N` reads the same run as one of N steps: the start, then N − update_start steps at its ms a step
 after; evaluation at its cost an episode on `--schedule`, a checkpoint's scaled by how full the buffers
@@ -26,7 +27,7 @@ import multiprocessing
 import tempfile
 import time
 
-TRAINING = ("env step", "acting", "context in hand", "storing", "sac updates", "encoder updates")
+TRAINING = ("env step", "acting", "context in hand", "storing", "sac updates", "encoder updates", "refresh D_rl")
 OVERHEAD = ("evaluation", "checkpoints", "logs")
 PARTS = (*TRAINING, *OVERHEAD, "rest")
 RUNS = {"sac": {"algo": "sac"}, "lcsac": {"algo": "lcsac"}, "rsac": {"algo": "rsac"}}
@@ -83,11 +84,17 @@ def whole_run(env: str, fields: dict, steps: int) -> dict:
     history.push = t("context in hand", history.push)
     history.refresh = t("context in hand", history.refresh)
     algorithm.store = t("storing", algorithm.store)
-    for name in ("sac_update", "update_segments"):
+    for name in ("sac_update", "update_segments", "sample_segments"):  # the draws count with the updates
         if hasattr(algorithm, name):
             setattr(algorithm, name, t("sac updates", getattr(algorithm, name)))
+    if hasattr(algorithm, "rl_buffer"):
+        rl = algorithm.rl_buffer
+        rl.sample_slots, rl.batch = (t("sac updates", f) for f in (rl.sample_slots, rl.batch))
     if hasattr(algorithm, "update_encoder"):
+        from lcsac.algorithms import lcsac
+
         algorithm.update_encoder = t("encoder updates", algorithm.update_encoder)
+        lcsac.refresh_contexts = t("refresh D_rl", lcsac.refresh_contexts)
     model._evaluate = t("evaluation", model._evaluate)  # the training tasks, and the held-out ones
     model._save = t("checkpoints", model._save)
     model._log_train = t("logs", model._log_train)

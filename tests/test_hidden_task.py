@@ -32,6 +32,28 @@ def test_quadratic_features_by_hand():
     assert quadratic_features(np.array([[2.0, 3.0]])).tolist() == [[2.0, 3.0, 4.0, 6.0, 9.0]]
 
 
+def test_probe_ridge_is_the_ridge_with_an_unshrunk_intercept_whether_features_or_samples_are_more():
+    """`ridge` on centred data, its mean as intercept, equals the textbook fit on [a, 1] with the intercept
+    unpenalised; and a hand case: one feature, a = [-1, 1], y = [-2, 2], λ = RIDGE·2: w = 4 / (2 + λ)."""
+    from lcsac.context.probe import RIDGE, ridge
+
+    rng = np.random.default_rng(1)
+    for n, p in [(40, 6), (12, 50)]:  # the primal and the dual branch
+        a, y = rng.normal(size=(n, p)), rng.normal(size=(n, 2))
+        a -= a.mean(0)
+        full = np.concatenate([a, np.ones((n, 1))], axis=1)
+        penalty = RIDGE * n * np.eye(p + 1)
+        penalty[-1, -1] = 0.0
+        textbook = np.linalg.solve(full.T @ full + penalty, full.T @ y)
+        w = ridge(a, y - y.mean(0))
+        np.testing.assert_allclose(w, textbook[:-1], rtol=1e-9, atol=1e-12)
+        np.testing.assert_allclose(y.mean(0), textbook[-1], rtol=1e-9, atol=1e-12)
+    w = ridge(np.array([[-1.0], [1.0]]), np.array([[-2.0], [2.0]]))
+    assert w[0, 0] == pytest.approx(4.0 / (2.0 + RIDGE * 2))
+    w = ridge(np.array([[-1.0, 0.0, 0.0], [1.0, 0.0, 0.0]]), np.array([[-2.0], [2.0]]))  # p > n: the dual
+    assert w[:, 0] == pytest.approx([4.0 / (2.0 + RIDGE * 2), 0.0, 0.0])
+
+
 def hidden_task_cases():
     yield "lcsac/PointGoal-v0", 2
     yield "lcsac/PointDynamics-v0?every=5", 3

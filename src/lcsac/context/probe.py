@@ -29,6 +29,17 @@ def quadratic_features(x: np.ndarray) -> np.ndarray:
     return np.concatenate([x, x[:, i] * x[:, j]], axis=1)
 
 
+def ridge(a: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """The weights w minimising |a w - y|² + RIDGE·n·|w|², for centred columns of `a` (n rows) and centred y:
+    the unshrunk intercept of the probe is then y's mean. Solved in the dual, a^T (a a^T + λI)^-1 y, where
+    there are more features than samples (a 128-wide context has 8,384 with its second-order terms): the
+    same weights at a fraction of the cost."""
+    n, p = a.shape
+    if p <= n:
+        return np.linalg.solve(a.T @ a + RIDGE * n * np.eye(p), a.T @ y)
+    return a.T @ np.linalg.solve(a @ a.T + RIDGE * n * np.eye(n), y)
+
+
 def _fitting_episodes(episodes: np.ndarray, tasks: np.ndarray) -> list | None:
     """Every other episode of each task (by the task at the episode's first sample, in order of appearance),
     then every other one of the tasks seen once; None with fewer than 2 episodes. Stratified so that a task
@@ -62,12 +73,8 @@ def probe_r2(contexts: np.ndarray, tasks: np.ndarray, episodes: np.ndarray) -> f
     fit = np.isin(episodes, fitting)
     x = quadratic_features(contexts)
     mean, std = x[fit].mean(0), x[fit].std(0) + 1e-8
-    x = np.concatenate([(x - mean) / std, np.ones((len(x), 1))], axis=1)
-    a, y = x[fit], tasks[fit]
-    penalty = RIDGE * len(a) * np.eye(a.shape[1])
-    penalty[-1, -1] = 0.0  # the intercept is not shrunk
-    weights = np.linalg.solve(a.T @ a + penalty, a.T @ y)
-    pred, truth = x[~fit] @ weights, tasks[~fit]
+    x = (x - mean) / std
+    pred, truth = x[~fit] @ ridge(x[fit], tasks[fit] - tasks[fit].mean(0)) + tasks[fit].mean(0), tasks[~fit]
     # The held-out error against the task's variance over all episodes: with a few discrete tasks the scored
     # half alone may vary little in some dimension, and its own variance would turn a small error into -50.
     variance = tasks.var(0)
