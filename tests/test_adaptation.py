@@ -152,8 +152,12 @@ def test_lcsac_adapt_reads_a_grid_of_one_env_and_writes_its_report(tiny, tmp_pat
     assert {p.name for p in out.iterdir()} == {"adaptation.csv", "curves.csv", "adaptation.png", "adaptation.md"}
     rows = read_table(out / "adaptation.csv")
     # variants × seeds × kinds of change × (time, settled share)
-    assert len(rows) == 3 * 2 * 2 * 2 and {r["step"] for r in rows} == {300}
-    assert {r["metric"] for r in rows} == {"adaptation_start", "adaptation_within", "settled_start", "settled_within"}
+    # and the time's range over resampled episodes, low and high, for all but the reference
+    assert len(rows) == 3 * 2 * 2 * 2 + 2 * 2 * 2 * 2 and {r["step"] for r in rows} == {300}
+    assert {r["metric"] for r in rows} == {f"{m}_{kind}{end}" for kind in ("start", "within")
+                                           for m, end in [("adaptation", ""), ("settled", ""), ("adaptation", "_lo"),
+                                                          ("adaptation", "_hi")]}
+    assert not any(r["algorithm"] == "SAC" and r["metric"].endswith(("_lo", "_hi")) for r in rows)
     for kind in ("start", "within"):  # the oracle's seeds settle, on average, at the pooled oracle's level
         oracle = [r["value"] for r in rows if r["algorithm"] == "oracle" and r["metric"] == f"settled_{kind}"]
         assert np.mean(oracle) == pytest.approx(1.0)
@@ -206,3 +210,37 @@ def test_an_agent_that_closes_the_gap_early_and_falls_back_settles_at_the_share_
     assert settled_share(agent, sac, oracle) == pytest.approx(0.25)  # steps 5-9: a quarter of the gap
     assert settled_share(oracle, sac, oracle) == 1.0 and settled_share(sac, sac, oracle) == 0.0
     assert np.isnan(settled_share(agent, sac, sac))  # no gap: no share
+
+
+def test_the_interval_is_the_central_share_of_the_resampled_times():
+    from lcsac.experiments.report import interval_text
+
+    times = [*range(1, 10), None]  # never counts as the longest time there is
+    assert adaptation.interval(times, 0.8) == (1.0, 9.0)
+    assert adaptation.interval(times, 0.9) == (1.0, math.inf)
+    assert adaptation.interval([None] * 5) == (math.inf, math.inf)
+    assert interval_text(1.0, 9.0) == "episodes 1–9" and interval_text(1.0, math.inf) == "episodes 1–never"
+    assert interval_text(math.inf, math.inf) == ""
+
+
+def test_the_time_spreads_over_the_episodes_when_the_episodes_disagree():
+    """SAC earns 0 a step, the oracle 1, over 30-step episodes. An agent that earns 1 from step 5 of every
+    episode adapts at 5 in every resample of the episodes; one whose delay differs from episode to episode
+    (2 to 20) adapts when 90 % of the episodes have, which depends on which episodes were drawn."""
+    from lcsac.experiments import adapt
+
+    rng = np.random.default_rng(3)
+    task = np.zeros((30, 1))
+
+    def trace(delay):
+        return Trace(np.where(np.arange(30) >= delay, 1.0, 0.0), task)
+
+    delays = rng.integers(2, 21, 40)
+    traces = {("SAC", 0): [trace(99)] * 40, ("oracle", 0): [trace(0)] * 40, ("steady", 0): [trace(5)] * 40,
+              ("varied", 0): [trace(d) for d in delays]}
+    m = adapt.read(traces, adapt.Measured(env="E", share=0.9, hold=5, sac="SAC", oracle="oracle"))
+    assert m.times[("steady", 0)] == {"start": 5} and m.intervals[("steady", 0)] == {"start": (5.0, 5.0)}
+    assert m.times[("varied", 0)]["start"] == int(np.sort(delays)[35])  # the 36th of 40 episodes adapted
+    lo, hi = m.intervals[("varied", 0)]["start"]
+    assert lo <= m.times[("varied", 0)]["start"] <= hi and hi - lo >= 2  # (16, 18) here: no resample, no range
+    assert ("SAC", 0) not in m.intervals and m.intervals[("oracle", 0)] == {"start": (0.0, 0.0)}

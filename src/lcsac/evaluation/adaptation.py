@@ -7,7 +7,8 @@ the step before's; an episode's first step counts as one. Every agent runs the s
 rewards after each change, aligned at 0, give a curve per agent; the adaptation time is the first step k
 after a change from which the agent's mean reward closes `share` of the gap from SAC's curve to the
 oracle's and keeps it for `hold` steps. Steps where the oracle is no better than SAC (no gap to close)
-count as closed where the agent is as good as the oracle.
+count as closed where the agent is as good as the oracle. Its spread over episodes comes from resampling
+the paired episodes (`interval`): a gap small against the per-step noise shows as a wide range.
 """
 
 from __future__ import annotations
@@ -21,6 +22,7 @@ from lcsac.evaluation.policy import Policy
 
 KINDS = ("start", "within")  # a change at an episode's start, or within an episode
 SHARE, HOLD = 0.9, 5
+RESAMPLES, LEVEL = 200, 0.9  # bootstrap resamples of the episodes, and the central share of their times
 
 
 @dataclass
@@ -110,3 +112,12 @@ def settled_share(agent: np.ndarray, sac: np.ndarray, oracle: np.ndarray) -> flo
     n = min(len(agent), len(sac), len(oracle))
     gap = float((oracle[n // 2:n] - sac[n // 2:n]).sum())
     return float((agent[n // 2:n] - sac[n // 2:n]).sum()) / gap if gap > 0 else float("nan")
+
+
+def interval(times: list[int | None], level: float = LEVEL) -> tuple[float, float]:
+    """The central `level` range of resampled adaptation times (never as inf): from the (1 − level)/2
+    quantile to the (1 + level)/2 one, each a time that some resample gave."""
+    x = np.array([np.inf if t is None else t for t in times], dtype=np.float64)
+    lo, hi = np.quantile(x, [(1 - level) / 2, (1 + level) / 2], method="inverted_cdf")
+    return float(lo), float(hi)
+

@@ -21,7 +21,7 @@ import numpy as np
 from lcsac import atomic, figures
 from lcsac.config import ConfigError
 from lcsac.evaluation import adaptation
-from lcsac.experiments.report import write_table
+from lcsac.experiments.report import interval_text, write_table
 from lcsac.training import run_dir as run_files
 
 EPISODE_SEED = 2_000_003  # episode i of every agent is reset with this plus the --seed, plus i
@@ -39,6 +39,8 @@ class Measured:
     curves: dict[tuple[str, int], dict[str, np.ndarray]] = field(default_factory=dict)  # -> kind -> curve
     times: dict[tuple[str, int], dict[str, int | None]] = field(default_factory=dict)
     settled: dict[tuple[str, int], dict[str, float]] = field(default_factory=dict)  # -> kind -> share
+    # -> kind -> the time's central range over resampled episodes (inf: never); all runs but the reference
+    intervals: dict[tuple[str, int], dict[str, tuple[float, float]]] = field(default_factory=dict)
     kinds: tuple[str, ...] = ()
 
     @property
@@ -108,21 +110,48 @@ def measure(paths: list[Path], episodes: int = 40, seed: int = 0, share: float =
                               f"{first[0]}/seed{first[1]}'s: this env's changes depend on the agent, so its "
                               "episodes cannot be paired")
     sac, oracle = _role(roles["sac"], sac, "SAC", "--sac"), _role(roles["oracle"], oracle, "oracle", "--oracle")
-    m = Measured(env=envs.pop(), share=share, hold=hold, sac=sac, oracle=oracle, steps=steps)
-    parts = {key: adaptation.segments(trace) for key, trace in traces.items()}
-    m.kinds = tuple(kind for kind in adaptation.KINDS if any(p[kind] for p in parts.values()))
-    pooled = {label: {kind: adaptation.mean_curve([s for (lab, _), p in parts.items() if lab == label
-                                                   for s in p[kind]]) for kind in m.kinds}
-              for label in (sac, oracle)}
-    for key, p in parts.items():
-        m.curves[key] = {kind: adaptation.mean_curve(p[kind]) for kind in m.kinds}
-        # the reference closes none of the gap from itself: never, by definition (where the oracle is no
-        # better for `hold` steps, a noisy row such as HalfCheetah's would otherwise give it a time)
-        m.times[key] = {kind: None if key[0] == sac else adaptation.adaptation_time(
-            m.curves[key][kind], pooled[sac][kind], pooled[oracle][kind], share, hold) for kind in m.kinds}
-        m.settled[key] = {kind: adaptation.settled_share(m.curves[key][kind], pooled[sac][kind],
-                                                          pooled[oracle][kind]) for kind in m.kinds}
+    return read(traces, Measured(env=envs.pop(), share=share, hold=hold, sac=sac, oracle=oracle, steps=steps), seed)
+
+
+def read(traces: dict[tuple[str, int], list[adaptation.Trace]], m: Measured, seed: int = 0) -> Measured:
+    """Fill `m` from paired traces, (variant, seed) -> episodes: each run's curves, adaptation times and
+    settled shares against the pooled SAC and oracle runs, and the times' ranges over the episodes
+    (`adaptation.RESAMPLES` resamples, drawn from `seed`, alike for every run so that they stay paired)."""
+    sac, oracle = m.sac, m.oracle
+    episodes = len(next(iter(traces.values())))
+    parts = {key: [adaptation.segments([t]) for t in trace] for key, trace in traces.items()}  # per episode
+    m.kinds = tuple(kind for kind in adaptation.KINDS if any(e[kind] for p in parts.values() for e in p))
+    m.curves, pooled = _curves(m, parts, np.arange(episodes))
+    m.times = _times(m, m.curves, pooled)
+    m.settled = {key: {kind: adaptation.settled_share(m.curves[key][kind], pooled[sac][kind], pooled[oracle][kind])
+                       for kind in m.kinds} for key in parts}
+    rng = np.random.default_rng(seed)
+    resampled = [_times(m, *_curves(m, parts, rng.integers(0, episodes, episodes)))
+                 for _ in range(adaptation.RESAMPLES)]
+    m.intervals = {key: {kind: adaptation.interval([r[key][kind] for r in resampled]) for kind in m.kinds}
+                   for key in parts if key[0] != sac}
     return m
+
+
+def _curves(m: Measured, parts: dict, episodes: np.ndarray) -> tuple[dict, dict]:
+    """Each run's mean curve after each kind of change, and the pooled SAC and oracle curves, over the
+    episodes at the indices `episodes` (repeats count again)."""
+    def curve(keys, kind):
+        return adaptation.mean_curve([s for key in keys for i in episodes for s in parts[key][i][kind]])
+
+    curves = {key: {kind: curve([key], kind) for kind in m.kinds} for key in parts}
+    pooled = {label: {kind: curve([key for key in parts if key[0] == label], kind) for kind in m.kinds}
+              for label in (m.sac, m.oracle)}
+    return curves, pooled
+
+
+def _times(m: Measured, curves: dict, pooled: dict) -> dict:
+    """Each run's adaptation time after each kind of change; the reference closes none of the gap from
+    itself: never, by definition (where the oracle is no better for `hold` steps, a noisy row such as
+    HalfCheetah's would otherwise give it a time)."""
+    return {key: {kind: None if key[0] == m.sac else adaptation.adaptation_time(
+        c[kind], pooled[m.sac][kind], pooled[m.oracle][kind], m.share, m.hold) for kind in m.kinds}
+        for key, c in curves.items()}
 
 
 def _role(found: set[str], given: str | None, name: str, option: str) -> str:
@@ -137,18 +166,21 @@ def _role(found: set[str], given: str | None, name: str, option: str) -> str:
 
 
 def summary(m: Measured) -> list[dict]:
-    """Per variant and kind of change: seeds, how many reached the share, mean and std of their times, and
-    the mean share of the gap they settle at."""
+    """Per variant and kind of change: seeds, how many reached the share, mean and std of their times, the
+    mean share of the gap they settle at, and the range of the times over resampled episodes (the lowest
+    seed's low to the highest seed's high)."""
     rows = []
     for label in m.labels:
         keys = [key for key in m.times if key[0] == label]
         for kind in m.kinds:
             reached = [m.times[key][kind] for key in keys if m.times[key][kind] is not None]
             settled = [m.settled[key][kind] for key in keys if np.isfinite(m.settled[key][kind])]
+            ranges = [m.intervals[key][kind] for key in keys if key in m.intervals]
             rows.append({"variant": label, "kind": kind, "seeds": len(keys), "reached": len(reached),
                          "mean": float(np.mean(reached)) if reached else None,
                          "std": float(np.std(reached)) if reached else None,
-                         "settled": float(np.mean(settled)) if settled else None})
+                         "settled": float(np.mean(settled)) if settled else None,
+                         "range": (min(r[0] for r in ranges), max(r[1] for r in ranges)) if ranges else None})
     return rows
 
 
@@ -159,6 +191,9 @@ def table(m: Measured) -> str:
     for row in summary(m):
         cell = ("never" if row["reached"] == 0 else f"{row['mean']:.1f} ± {row['std']:.1f}"
                 + ("" if row["reached"] == row["seeds"] else f" ({row['reached']} of {row['seeds']} seeds)"))
+        spread = interval_text(*row["range"]) if row["range"] else ""
+        if spread and row["variant"] != m.oracle:
+            cell += f" ({spread})"
         if row["settled"] is not None and row["variant"] not in (m.sac, m.oracle):
             cell += f", settles at {row['settled']:.0%}"
         if row["variant"] in (m.sac, m.oracle):
@@ -190,13 +225,17 @@ def figure(m: Measured, name: str | None = None):
 
 
 def tidy_rows(m: Measured, env_name: str | None = None) -> list[dict]:
-    """The adaptation times as tidy rows (metric adaptation_start / adaptation_within, NaN: never), and the
-    share of the gap each run settles at (settled_start / settled_within)."""
+    """The adaptation times as tidy rows (metric adaptation_start / adaptation_within, NaN: never), the
+    share of the gap each run settles at (settled_start / settled_within), and the times' range over
+    resampled episodes (adaptation_start_lo / _hi …, inf: never; not for the reference)."""
     times = {key: {kind: float("nan") if t is None else float(t) for kind, t in by_kind.items()}
              for key, by_kind in m.times.items()}
+    ranges = [{key: {kind: r[end] for kind, r in by_kind.items()} for key, by_kind in m.intervals.items()}
+              for end in (0, 1)]
     return [{"env": env_name or m.env, "algorithm": label, "seed": seed, "step": m.steps[(label, seed)],
-             "metric": f"{what}_{kind}", "value": v}
-            for what, by_run in (("adaptation", times), ("settled", m.settled))
+             "metric": what.format(kind=kind), "value": v}
+            for what, by_run in (("adaptation_{kind}", times), ("settled_{kind}", m.settled),
+                                 ("adaptation_{kind}_lo", ranges[0]), ("adaptation_{kind}_hi", ranges[1]))
             for (label, seed), by_kind in by_run.items() for kind, v in by_kind.items()]
 
 
@@ -214,5 +253,7 @@ def write(m: Measured, out: Path, env_name: str | None = None) -> None:
                       f"![reward after each change](adaptation.png)\n\nAdaptation time: the first step after a "
                       f"change from which the variant's mean reward closes {m.share:.0%} of the gap from "
                       f"{m.sac}'s to {m.oracle}'s and keeps it for {m.hold} steps; mean ± std over the seeds that "
-                      "get there; it settles at the share of the gap it closes over the second half of the "
+                      "get there, and in brackets the range of the time over the episodes (the central "
+                      f"{adaptation.LEVEL:.0%} of the times that {adaptation.RESAMPLES} resamples of the episodes "
+                      "give); it settles at the share of the gap it closes over the second half of the "
                       "steps shown. Every run played the same seeded episodes.\n")

@@ -193,11 +193,20 @@ ADAPT_REFERENCE = "SAC"  # the gap is measured from its reward: it settles at 0 
 ADAPT_KINDS = {"adaptation_start": "episode start", "adaptation_within": "within an episode"}
 
 
+def interval_text(lo: float, hi: float) -> str:
+    """A time's range over resampled episodes as a table shows it: "episodes 60–150", "episodes 60–never";
+    empty where no resample gets there."""
+    if not np.isfinite(lo):
+        return ""
+    return f"episodes {lo:.0f}–{hi:.0f}" if np.isfinite(hi) else f"episodes {lo:.0f}–never"
+
+
 def adaptation_block(data: Path) -> str:
     """Steps until each agent closes 90 % of the SAC-to-oracle gap after a hidden change (`lcsac adapt`
     tables under docs/results/adaptation/), env × kind of change × algorithm: mean ± std over the seeds
-    that get there, `never`, or how many of the seeds got there; then the mean share of the gap it
-    settles at (over the second half of the steps after the change)."""
+    that get there, `never`, or how many of the seeds got there, and where the table has it the time's
+    range over resampled episodes; then the mean share of the gap it settles at (over the second half of
+    the steps after the change)."""
     values: dict[tuple[str, str, str], list[float]] = {}  # (env, metric, algorithm) -> one value per seed
     for path in sorted((data / "adaptation").glob("*/adaptation.csv")):
         for r in read_table(path):
@@ -215,6 +224,10 @@ def adaptation_block(data: Path) -> str:
                     f"{np.mean(reached):.1f} ± {np.std(reached):.1f}"
                 if reached and len(reached) < len(times):
                     cell += f" ({len(reached)} of {len(times)} seeds)"
+                lows, highs = values.get((env, metric + "_lo", algorithm)), values.get((env, metric + "_hi", algorithm))
+                spread = interval_text(min(lows), max(highs)) if lows and highs else ""
+                if spread:
+                    cell += f" ({spread})"
                 settled = [v for v in values.get((env, metric.replace("adaptation", "settled"), algorithm), [])
                            if np.isfinite(v)]
                 if settled and algorithm != ADAPT_REFERENCE:
