@@ -120,4 +120,3 @@ def interval(times: list[int | None], level: float = LEVEL) -> tuple[float, floa
     x = np.array([np.inf if t is None else t for t in times], dtype=np.float64)
     lo, hi = np.quantile(x, [(1 - level) / 2, (1 + level) / 2], method="inverted_cdf")
     return float(lo), float(hi)
-
