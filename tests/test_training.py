@@ -26,6 +26,19 @@ def test_same_seed_gives_the_same_run_and_another_seed_does_not(tiny, tmp_path):
             assert torch.equal(value, pb["agent"][key][name]), (key, name)
 
 
+def test_evaluating_more_often_leaves_training_untouched(tiny):
+    """Evaluation plays on its own env and streams: LC-SAC evaluated every 100 steps ends with the same
+    networks as one evaluated at the end only (a stray draw from training's generators would part them)."""
+    def trained(every: int) -> list[torch.Tensor]:
+        model = Trainer(tiny(algo="lcsac", steps=600, eval_every=every, eval_episodes=2))
+        model.learn(progress=False)
+        return [p.detach().clone() for p in model.algorithm.state_dict()["sac"].values()] + \
+            [p.detach().clone() for p in model.algorithm.state_dict()["encoder"].values()]
+
+    often, once = trained(100), trained(600)
+    assert len(often) == len(once) and all(torch.equal(a, b) for a, b in zip(often, once, strict=True))
+
+
 def test_a_short_run_improves_on_the_untrained_policy(tiny):
     model = Trainer(tiny(steps=3000, update_start=500, context_update_every=500, context_updates_per_step=0.2,
                        eval_every=3000, eval_episodes=20, hidden_sizes=[64, 64], lr=1e-3))
