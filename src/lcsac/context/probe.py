@@ -74,7 +74,8 @@ def probe_r2(contexts: np.ndarray, tasks: np.ndarray, episodes: np.ndarray) -> f
     x = quadratic_features(contexts)
     mean, std = x[fit].mean(0), x[fit].std(0) + 1e-8
     x = (x - mean) / std
-    pred, truth = x[~fit] @ ridge(x[fit], tasks[fit] - tasks[fit].mean(0)) + tasks[fit].mean(0), tasks[~fit]
+    intercept = tasks[fit].mean(0)  # unshrunk: the fitting half's mean, the features being centred there
+    pred, truth = x[~fit] @ ridge(x[fit], tasks[fit] - intercept) + intercept, tasks[~fit]
     # The held-out error against the task's variance over all episodes: with a few discrete tasks the scored
     # half alone may vary little in some dimension, and its own variance would turn a small error into -50.
     variance = tasks.var(0)

@@ -21,7 +21,7 @@ import numpy as np
 from lcsac import atomic, figures
 from lcsac.config import ConfigError
 from lcsac.evaluation import adaptation
-from lcsac.experiments.report import interval_text, write_table
+from lcsac.experiments.report import adaptation_cell, write_table
 from lcsac.training import run_dir as run_files
 
 EPISODE_SEED = 2_000_003  # episode i of every agent is reset with this plus the --seed, plus i
@@ -165,41 +165,20 @@ def _role(found: set[str], given: str | None, name: str, option: str) -> str:
     raise ConfigError(f"the adaptation time is read against a {name} run: found {what}; name it with {option}")
 
 
-def summary(m: Measured) -> list[dict]:
-    """Per variant and kind of change: seeds, how many reached the share, mean and std of their times, the
-    mean share of the gap they settle at, and the range of the times over resampled episodes (the lowest
-    seed's low to the highest seed's high)."""
-    rows = []
-    for label in m.labels:
-        keys = [key for key in m.times if key[0] == label]
-        for kind in m.kinds:
-            reached = [m.times[key][kind] for key in keys if m.times[key][kind] is not None]
-            settled = [m.settled[key][kind] for key in keys if np.isfinite(m.settled[key][kind])]
-            ranges = [m.intervals[key][kind] for key in keys if key in m.intervals]
-            rows.append({"variant": label, "kind": kind, "seeds": len(keys), "reached": len(reached),
-                         "mean": float(np.mean(reached)) if reached else None,
-                         "std": float(np.std(reached)) if reached else None,
-                         "settled": float(np.mean(settled)) if settled else None,
-                         "range": (min(r[0] for r in ranges), max(r[1] for r in ranges)) if ranges else None})
-    return rows
-
-
 def table(m: Measured) -> str:
+    """Per variant, one cell per kind of change (`report.adaptation_cell`); SAC and the oracle marked as the
+    references (their spread and settled share say nothing: the gap is theirs)."""
     head = " | ".join(f"steps {KIND_TITLES[kind]}" for kind in m.kinds)
     out = [f"| variant | seeds | {head} |", "| --- | --- |" + " --- |" * len(m.kinds)]
-    cells: dict[str, list[str]] = {}
-    for row in summary(m):
-        cell = ("never" if row["reached"] == 0 else f"{row['mean']:.1f} ± {row['std']:.1f}"
-                + ("" if row["reached"] == row["seeds"] else f" ({row['reached']} of {row['seeds']} seeds)"))
-        spread = interval_text(*row["range"]) if row["range"] else ""
-        if spread and row["variant"] != m.oracle:
-            cell += f" ({spread})"
-        if row["settled"] is not None and row["variant"] not in (m.sac, m.oracle):
-            cell += f", settles at {row['settled']:.0%}"
-        if row["variant"] in (m.sac, m.oracle):
-            cell = f"{cell} (reference)"
-        cells.setdefault(row["variant"], [str(row["seeds"])]).append(cell)
-    out += [f"| {label} | " + " | ".join(values) + " |" for label, values in cells.items()]
+    for label in m.labels:
+        keys = [key for key in m.times if key[0] == label]
+        reference = label in (m.sac, m.oracle)
+        cells = [adaptation_cell([np.nan if m.times[key][kind] is None else m.times[key][kind] for key in keys],
+                                 [] if reference else [m.settled[key][kind] for key in keys],
+                                 *([] if reference else [m.intervals[key][kind][end] for key in keys]
+                                   for end in (0, 1)))
+                 + (" (reference)" if reference else "") for kind in m.kinds]
+        out.append(f"| {label} | {len(keys)} | " + " | ".join(cells) + " |")
     return "\n".join(out) + "\n"
 
 

@@ -201,6 +201,24 @@ def interval_text(lo: float, hi: float) -> str:
     return f"episodes {lo:.0f}–{hi:.0f}" if np.isfinite(hi) else f"episodes {lo:.0f}–never"
 
 
+def adaptation_cell(times: list[float], settled: list[float], lows: list[float], highs: list[float]) -> str:
+    """One variant's adaptation after one kind of change, over its seeds (one value each): the mean ± std of
+    the times that get there (NaN: never) or `never`, how many seeds got there where not all, the time's
+    range over resampled episodes (the lowest seed's low to the highest seed's high) where given, and the
+    mean share of the gap it settles at where given."""
+    reached = [v for v in times if np.isfinite(v)]
+    cell = f"{np.mean(reached):.1f} ± {np.std(reached):.1f}" if reached else "never"
+    if reached and len(reached) < len(times):
+        cell += f" ({len(reached)} of {len(times)} seeds)"
+    spread = interval_text(min(lows), max(highs)) if lows and highs else ""
+    if spread:
+        cell += f" ({spread})"
+    settled = [v for v in settled if np.isfinite(v)]
+    if settled:
+        cell += f", settles at {np.mean(settled):.0%}"
+    return cell
+
+
 def adaptation_block(data: Path) -> str:
     """Steps until each agent closes 90 % of the SAC-to-oracle gap after a hidden change (`lcsac adapt`
     tables under docs/results/adaptation/), env × kind of change × algorithm: mean ± std over the seeds
@@ -219,20 +237,10 @@ def adaptation_block(data: Path) -> str:
             cells = []
             for algorithm in ADAPT_ALGORITHMS:
                 times = values.get((env, metric, algorithm), [])
-                reached = [v for v in times if np.isfinite(v)]
-                cell = "-" if not times else "never" if not reached else \
-                    f"{np.mean(reached):.1f} ± {np.std(reached):.1f}"
-                if reached and len(reached) < len(times):
-                    cell += f" ({len(reached)} of {len(times)} seeds)"
-                lows, highs = values.get((env, metric + "_lo", algorithm)), values.get((env, metric + "_hi", algorithm))
-                spread = interval_text(min(lows), max(highs)) if lows and highs else ""
-                if spread:
-                    cell += f" ({spread})"
-                settled = [v for v in values.get((env, metric.replace("adaptation", "settled"), algorithm), [])
-                           if np.isfinite(v)]
-                if settled and algorithm != ADAPT_REFERENCE:
-                    cell += f", settles at {np.mean(settled):.0%}"
-                cells.append(cell)
+                settled = [] if algorithm == ADAPT_REFERENCE else \
+                    values.get((env, metric.replace("adaptation", "settled"), algorithm), [])
+                cells.append(adaptation_cell(times, settled, values.get((env, metric + "_lo", algorithm), []),
+                                             values.get((env, metric + "_hi", algorithm), [])) if times else "-")
             if any(c != "-" for c in cells):
                 out.append(f"| {env} | {title} | " + " | ".join(cells) + " |")
     return "\n".join(out) + "\n"
